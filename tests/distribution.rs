@@ -5,7 +5,8 @@
 //! particle, matched by global id: max |p1 - p2| / max |p| <= 1e-6, positions within 1e-9 m,
 //! the same particles (so none lost or duplicated by migration); the probes agree too. A start
 //! with every particle on rank 0 (`CHLMPS_START_ON_RANK_ZERO`) must be balanced within the
-//! first steps, as `summary.json` reports.
+//! first steps, as `summary.json` reports. The §4.5 diffusion lattice (on the same
+//! decomposition) is compared node by node after its time march in the same way.
 
 mod common;
 
@@ -125,10 +126,11 @@ fn probes(dir: &Path) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// Asserts that the runs in `a` and `b` agree; returns (max |dp| / max |p|, max |dr|).
-fn assert_same_state(a: &Path, b: &Path) -> (f64, f64) {
+/// Asserts that the runs in `a` and `b` (of a case with `particles` particles) agree; returns
+/// (max |dp| / max |p|, max |dr|).
+fn assert_same_state(a: &Path, b: &Path, particles: usize) -> (f64, f64) {
     let (one, other) = (final_state(a), final_state(b));
-    assert_eq!(one.len(), TANK_PARTICLES, "{}", a.display());
+    assert_eq!(one.len(), particles, "{}", a.display());
     assert!(
         one.keys().eq(other.keys()),
         "{} and {} hold different particles",
@@ -156,7 +158,12 @@ fn assert_same_state(a: &Path, b: &Path) -> (f64, f64) {
         a.display(),
         b.display()
     );
-    let (pa, pb) = (probes(a), probes(b));
+    let has_probes = a.join("probes.csv").exists();
+    let (pa, pb) = if has_probes {
+        (probes(a), probes(b))
+    } else {
+        (Vec::new(), Vec::new())
+    };
     assert_eq!(pa.len(), pb.len(), "probe samples");
     for (ra, rb) in pa.iter().zip(&pb) {
         for (x, y) in ra.iter().zip(rb) {
@@ -206,7 +213,7 @@ fn one_and_two_ranks(name: &str, scheme: &str) {
     let case = short_case(&dir, name, scheme, false);
     let one = run(&case, &dir, 1, &[]);
     let two = run(&case, &dir, 2, &[]);
-    assert_same_state(&one, &two);
+    assert_same_state(&one, &two, TANK_PARTICLES);
     assert_accounted(&one, 1);
     let report = assert_accounted(&two, 2);
     let counts = per_rank(&report, "particles_per_rank");
@@ -242,7 +249,7 @@ fn disordered_sinusoidal_agrees_on_up_to_four_ranks() {
     let one = run(&case, &dir, 1, &[]);
     for ranks in 2..=4 {
         let many = run(&case, &dir, ranks, &[]);
-        assert_same_state(&one, &many);
+        assert_same_state(&one, &many, TANK_PARTICLES);
         assert_accounted(&many, ranks);
     }
 }
@@ -270,6 +277,32 @@ fn start_on_rank_zero_is_balanced_within_a_few_steps() {
             report["migrated_particles"].as_u64().unwrap() > 0,
             "{report}"
         );
-        assert_same_state(&one, &many);
+        assert_same_state(&one, &many, TANK_PARTICLES);
+    }
+}
+
+/// §4.5 diffusion, L/D = 10 and 100, CHL: the backward-Euler march to steady state on 1, 2 and
+/// (L/D = 100) 3 ranks gives the same phi at every node (the pressure column of
+/// `final-state.csv`), and the decomposition splits the nodes.
+#[test]
+fn diffusion_agrees_node_by_node_on_one_two_and_three_ranks() {
+    for divisions in [10usize, 100] {
+        let dir = scratch_dir(&format!("distribution-diffusion-L{divisions}"));
+        let case = repo_root()
+            .join(format!("cases/diffusion-L{divisions}.toml"))
+            .display()
+            .to_string();
+        let nodes = (divisions + 1) * (divisions + 1);
+        let one = run(&case, &dir, 1, &[]);
+        let rank_counts: &[usize] = if divisions == 100 { &[2, 3] } else { &[2] };
+        for &ranks in rank_counts {
+            let many = run(&case, &dir, ranks, &[]);
+            assert_same_state(&one, &many, nodes);
+            let report = domain_report(&many);
+            let counts = per_rank(&report, "particles_per_rank");
+            assert_eq!(counts.iter().sum::<usize>(), nodes, "{report}");
+            assert!(counts.iter().all(|&c| c > 0), "{report}");
+            assert!(report["imbalance"].as_f64().unwrap() <= 1.1, "{report}");
+        }
     }
 }

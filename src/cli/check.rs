@@ -45,7 +45,7 @@ pub fn check(path: &Path) -> Result<(), Failure> {
             println!("  solver: {}", default_solver(true));
         }
         Geometry::UnitSquare(square) => {
-            let lattice = diffusion::build_lattice(square, 0, 1);
+            let lattice = diffusion::build_lattice(square);
             let counts = count_kinds(&lattice.particles.kind);
             println!(
                 "  initial particles: {} ({counts:?}), unknowns {}",

@@ -194,10 +194,15 @@ fn run_scenario(
                 case,
                 geometry,
                 PPE_PREFIX,
+                out_dir,
                 phases,
                 &mut progress,
                 &mut iterations,
-            )?;
+            )
+            .map_err(|failure| match failure {
+                diffusion::DiffusionFailure::Petsc(error) => Failure::Petsc(error),
+                diffusion::DiffusionFailure::Io(message) => Failure::Io(message),
+            })?;
             if show {
                 println!(
                     "diffusion L/D = {}: {} steps to t = {:.3} s, RMSE {:.6e} ({}; paper {})",

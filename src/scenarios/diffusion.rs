@@ -18,100 +18,68 @@
 //!   phi^n_i| / dt < time.steady_tolerance` (steady mode) or `t >= time.end`. Implicit steps are
 //!   unconditionally stable, so dt only sets how many steps the march takes.
 //!
-//! Distribution: every rank builds the whole (small, static) lattice; the interior unknowns,
-//! numbered row by row, are split over ranks in contiguous blocks; each rank lays out its
-//! block as owned particles followed by all the others as halo copies, and assembles the rows
-//! of its block.
+//! Distribution: the same decomposition as the flow cases ([`MpiDomain`]): every rank builds
+//! the lattice, keeps its slab along x (balanced by particle count) and receives halo copies
+//! within `re` of it (the lattice is static: one halo build serves the whole run). Owned
+//! unknowns get contiguous global rows after the rank's offset (exclusive scan), halo unknowns
+//! their owner's row; the Dirichlet values travel as the halo copies' `pressure`. The solution
+//! is written by rank 0 to `solution.csv` (every node, by global id: x, y, phi, the exact
+//! steady phi).
 
 use super::diffusion_exact::square_phi;
-use super::grid_poisson::block_range;
 use crate::case::{Case, UnitSquareGeometry};
+use crate::domain::{Domain, DomainReport, MpiDomain, Start};
 use crate::kernel::Wendland;
 use crate::neighbours::{NeighbourList, NeighbourSearch};
 use crate::operators::corrective::{CorrectionCriteria, Corrector};
 use crate::operators::laplacian::Laplacian;
 use crate::operators::pnd::LatticeConstants;
 use crate::operators::LaplacianScheme;
+use crate::output::dump::write_particles_csv;
 use crate::output::progress::{Progress, StepFigures};
 use crate::particles::{Matrix, ParticleKind, Particles, Vector};
 use crate::petsc::{self, DistVector, Index, KrylovDefaults, Solver};
-use crate::ppe::{assemble_system, ParticleRoles, RowScratch};
+use crate::ppe::{assemble_system, ParticleRoles, PoissonSystem, RowScratch};
+use crate::scenarios::flow::FINAL_STATE;
 use crate::timing::PhaseTimes;
-use mpi::collective::SystemOperation;
 use mpi::topology::SimpleCommunicator;
-use mpi::traits::*;
 use serde::Serialize;
+use std::io::Write;
+use std::path::Path;
 
-/// The lattice of one rank: owned unknowns first, then every other particle as a halo copy.
+/// The whole lattice, as every rank builds it: every node an owned particle (unknowns are
+/// [`ParticleKind::Fluid`], the sides [`ParticleKind::Dirichlet`] with their value in
+/// `pressure`), global id `j (N + 1) + i`.
 pub struct DiffusionLattice {
     pub particles: Particles,
-    pub global_row: Vec<Option<Index>>,
-    pub dirichlet_value: Vec<f64>,
-    pub exact: Vec<f64>,
     pub unknowns: usize,
     pub spacing: f64,
 }
 
-/// Builds the lattice of `geometry` for `rank` of `size`.
-pub fn build_lattice(geometry: &UnitSquareGeometry, rank: usize, size: usize) -> DiffusionLattice {
+/// Builds the lattice of `geometry`.
+pub fn build_lattice(geometry: &UnitSquareGeometry) -> DiffusionLattice {
     let n = geometry.divisions as usize;
-    let side = geometry.side;
     let spacing = geometry.spacing();
-    let m = n - 1;
-    let unknowns = m * m;
-    let (start, end) = block_range(unknowns, rank, size);
-    let unknown_index = |i: usize, j: usize| -> Option<usize> {
-        (i >= 1 && i < n && j >= 1 && j < n).then(|| (j - 1) * m + (i - 1))
-    };
-    let position = |i: usize, j: usize| Vector::new(i as f64 * spacing, j as f64 * spacing);
     let mut particles = Particles::with_capacity((n + 1) * (n + 1));
-    let mut global_row = Vec::with_capacity((n + 1) * (n + 1));
-    let mut dirichlet_value = Vec::with_capacity((n + 1) * (n + 1));
-    let mut exact = Vec::with_capacity((n + 1) * (n + 1));
-    let global_id = |i: usize, j: usize| (j * (n + 1) + i) as u64;
-    // Owned unknowns, in row order.
-    for row in start..end {
-        let (i, j) = (row % m + 1, row / m + 1);
-        let p = position(i, j);
-        particles.push(p, Vector::zeros(), ParticleKind::Fluid, global_id(i, j));
-        global_row.push(Some(row as Index));
-        dirichlet_value.push(0.0);
-        exact.push(square_phi(side, p.x, p.y));
-    }
-    // Everything else: other ranks' unknowns and the Dirichlet sides.
     for j in 0..=n {
         for i in 0..=n {
-            let unknown = unknown_index(i, j);
-            if unknown.is_some_and(|row| (start..end).contains(&row)) {
-                continue;
-            }
-            let p = position(i, j);
-            let kind = if unknown.is_some() {
+            let p = Vector::new(i as f64 * spacing, j as f64 * spacing);
+            let interior = i >= 1 && i < n && j >= 1 && j < n;
+            let kind = if interior {
                 ParticleKind::Fluid
             } else {
                 ParticleKind::Dirichlet
             };
-            let value = if unknown.is_none() && j == 0 {
-                p.x
-            } else {
-                0.0
-            };
-            particles.push_halo(p, Vector::zeros(), value, 0.0, kind, global_id(i, j));
-            global_row.push(unknown.map(|row| row as Index));
-            dirichlet_value.push(value);
-            exact.push(square_phi(side, p.x, p.y));
+            let k = particles.push(p, Vector::zeros(), kind, (j * (n + 1) + i) as u64);
+            particles.pressure[k] = if !interior && j == 0 { p.x } else { 0.0 };
         }
     }
     DiffusionLattice {
         particles,
-        global_row,
-        dirichlet_value,
-        exact,
-        unknowns,
+        unknowns: (n - 1) * (n - 1),
         spacing,
     }
 }
-
 /// The RMSE of one scheme's steady state.
 #[derive(Clone, Debug, Serialize)]
 pub struct SchemeRmse {
@@ -143,9 +111,24 @@ pub struct DiffusionResult {
     pub steady: Vec<SchemeRmse>,
     /// How often C_i fell back to the lattice value C0.
     pub corrective_fallbacks: usize,
+    /// The decomposition: particles and halo copies per rank, slab cuts.
+    pub domain: DomainReport,
 }
 
-/// Operators of one lattice: neighbour list, C_i, lattice constants.
+/// Why a diffusion run stopped.
+#[derive(Debug)]
+pub enum DiffusionFailure {
+    Petsc(petsc::Error),
+    Io(String),
+}
+
+impl From<petsc::Error> for DiffusionFailure {
+    fn from(error: petsc::Error) -> Self {
+        DiffusionFailure::Petsc(error)
+    }
+}
+
+/// Operators of this rank's owned unknowns: neighbour list, C_i, lattice constants.
 struct LatticeOperators {
     neighbours: NeighbourList,
     correctives: Vec<Matrix>,
@@ -154,24 +137,29 @@ struct LatticeOperators {
     fallbacks: usize,
 }
 
-fn lattice_operators(lattice: &DiffusionLattice, re_over_d0: f64) -> LatticeOperators {
-    let kernel = Wendland::new(re_over_d0 * lattice.spacing);
-    let constants = LatticeConstants::from_lattice(&kernel, lattice.spacing);
-    let positions = &lattice.particles.position;
-    let n_owned = lattice.particles.n_owned;
+fn lattice_operators(particles: &Particles, spacing: f64, re_over_d0: f64) -> LatticeOperators {
+    let kernel = Wendland::new(re_over_d0 * spacing);
+    let constants = LatticeConstants::from_lattice(&kernel, spacing);
+    let positions = &particles.position;
     let mut neighbours = NeighbourList::new();
     NeighbourSearch::new(kernel.re)
-        .build(positions, n_owned, &mut neighbours)
+        .build(positions, particles.n_owned, &mut neighbours)
         .expect("lattice positions are finite");
     let corrector = Corrector::new(kernel, &constants, CorrectionCriteria::default());
+    let reference = corrector.reference.chl_corrective;
     let mut fallbacks = 0;
-    let correctives = (0..n_owned)
+    // C_i of the unknowns only (the Dirichlet sides have no row).
+    let correctives = particles
+        .owned()
         .map(|i| {
+            if particles.kind[i] != ParticleKind::Fluid {
+                return reference;
+            }
             corrector
                 .chl(i, neighbours.of(i), positions, |_| true)
                 .unwrap_or_else(|_| {
                     fallbacks += 1;
-                    corrector.reference.chl_corrective
+                    reference
                 })
         })
         .collect();
@@ -184,84 +172,158 @@ fn lattice_operators(lattice: &DiffusionLattice, re_over_d0: f64) -> LatticeOper
     }
 }
 
-fn rmse(comm: &SimpleCommunicator, values: &[f64], exact: &[f64], count: usize) -> f64 {
+/// What every particle of this rank (owned and halo) is in the linear systems.
+struct Roles {
+    global_row: Vec<Option<Index>>,
+    in_laplacian: Vec<bool>,
+    dirichlet_value: Vec<f64>,
+}
+
+/// Owned unknowns numbered in particle order after this rank's offset, halo unknowns with
+/// their owner's rows; every node takes part in the Laplacian, the sides with their value.
+fn roles(particles: &Particles, domain: &mut MpiDomain) -> Roles {
+    let is_unknown = |i: usize| particles.kind[i] == ParticleKind::Fluid;
+    let owned_unknowns = particles.owned().filter(|&i| is_unknown(i)).count();
+    let first_row = domain.row_offset(owned_unknowns) as Index;
+    let mut global_row = vec![None; particles.len()];
+    let owned_unknown = particles.owned().filter(|&i| is_unknown(i));
+    for (row, i) in (first_row..).zip(owned_unknown) {
+        global_row[i] = Some(row);
+    }
+    domain.refresh_halo_rows(particles, &mut global_row);
+    Roles {
+        global_row,
+        in_laplacian: vec![true; particles.len()],
+        dirichlet_value: particles.pressure.clone(),
+    }
+}
+
+fn rmse(domain: &MpiDomain, values: &[f64], exact: &[f64], count: usize) -> f64 {
     let local: f64 = values
         .iter()
         .zip(exact)
         .map(|(v, e)| (v - e) * (v - e))
         .sum();
-    let mut total = 0.0;
-    comm.all_reduce_into(&local, &mut total, SystemOperation::sum());
-    (total / count as f64).sqrt()
+    (domain.sum(local) / count as f64).sqrt()
 }
 
-fn global_max(comm: &SimpleCommunicator, local: f64) -> f64 {
-    let mut max = 0.0;
-    comm.all_reduce_into(&local, &mut max, SystemOperation::max());
-    max
+/// Rank 0 writes `solution.csv` (every node: global id, x, y, phi, exact steady phi) and,
+/// under [`FINAL_STATE`], `final-state.csv` (phi in the pressure column).
+fn write_solution(
+    out_dir: &Path,
+    side: f64,
+    all: Option<Particles>,
+) -> Result<(), DiffusionFailure> {
+    let Some(all) = all else {
+        return Ok(());
+    };
+    let io =
+        |what: &str, e: std::io::Error| DiffusionFailure::Io(format!("cannot write {what}: {e}"));
+    let path = out_dir.join("solution.csv");
+    let mut file =
+        std::io::BufWriter::new(std::fs::File::create(&path).map_err(|e| io("solution.csv", e))?);
+    let mut write = || -> std::io::Result<()> {
+        writeln!(file, "global_id,x,y,phi,exact")?;
+        for i in all.owned() {
+            let r = all.position[i];
+            writeln!(
+                file,
+                "{},{:e},{:e},{:e},{:e}",
+                all.global_id[i],
+                r.x,
+                r.y,
+                all.pressure[i],
+                square_phi(side, r.x, r.y)
+            )?;
+        }
+        file.flush()
+    };
+    write().map_err(|e| io("solution.csv", e))?;
+    if std::env::var_os(FINAL_STATE).is_some() {
+        write_particles_csv(&out_dir.join("final-state.csv"), &all)
+            .map_err(|e| io("final-state.csv", e))?;
+    }
+    Ok(())
 }
 
 /// Runs the diffusion case: the steady solve of every scheme, then the time march of the
-/// case's scheme. KSP iterations of every solve are appended to `iterations`.
+/// case's scheme, and writes the solution into `out_dir`. KSP iterations of every solve are
+/// appended to `iterations`.
+#[allow(clippy::too_many_arguments)]
 pub fn run(
     comm: &SimpleCommunicator,
     case: &Case,
     geometry: &UnitSquareGeometry,
     prefix: &str,
+    out_dir: &Path,
     phases: &mut PhaseTimes,
     progress: &mut Progress,
     iterations: &mut Vec<i32>,
-) -> petsc::Result<(DiffusionResult, Solver)> {
-    let (rank, size) = (comm.rank() as usize, comm.size() as usize);
-    let lattice = phases.time("setup", || build_lattice(geometry, rank, size));
-    let operators = phases.time("neighbours", || {
-        lattice_operators(&lattice, case.particles.re_over_d0)
+) -> Result<(DiffusionResult, Solver), DiffusionFailure> {
+    let DiffusionLattice {
+        mut particles,
+        unknowns,
+        spacing,
+    } = phases.time("setup", || build_lattice(geometry));
+    let total_particles = particles.len();
+    let mut domain = MpiDomain::new(comm);
+    let re = case.particles.re_over_d0 * spacing;
+    phases.time("halo_and_migration", || {
+        domain.distribute(&mut particles, Start::Balanced);
+        domain.migrate_and_build_halo(&mut particles, re);
     });
-    let positions = &lattice.particles.position;
-    let n_owned = lattice.particles.n_owned;
-    let in_laplacian = vec![true; lattice.particles.len()];
-    let roles = ParticleRoles {
-        global_row: &lattice.global_row,
-        in_laplacian: &in_laplacian,
-        dirichlet_value: &lattice.dirichlet_value,
+    let operators = phases.time("neighbours", || {
+        lattice_operators(&particles, spacing, case.particles.re_over_d0)
+    });
+    let roles = phases.time("halo_and_migration", || roles(&particles, &mut domain));
+    let particle_roles = ParticleRoles {
+        global_row: &roles.global_row,
+        in_laplacian: &roles.in_laplacian,
+        dirichlet_value: &roles.dirichlet_value,
     };
-    let exact_owned = &lattice.exact[..n_owned];
-    let zeros = vec![0.0; n_owned];
+    let rows: Vec<usize> = particles
+        .owned()
+        .filter(|&i| roles.global_row[i].is_some())
+        .collect();
+    let exact: Vec<f64> = rows
+        .iter()
+        .map(|&i| {
+            let r = particles.position[i];
+            square_phi(geometry.side, r.x, r.y)
+        })
+        .collect();
+    let zeros = vec![0.0; rows.len()];
     let mut scratch = RowScratch::default();
+    let mut assemble = |laplacian: &Laplacian, shift: f64| -> petsc::Result<PoissonSystem> {
+        assemble_system(
+            comm,
+            &particles.position,
+            &operators.neighbours,
+            laplacian,
+            &operators.correctives,
+            &particle_roles,
+            shift,
+            &zeros,
+            &mut scratch,
+        )
+    };
 
     let mut steady = Vec::new();
     for scheme in LaplacianScheme::ALL {
         let laplacian = Laplacian::new(scheme, operators.kernel, &operators.lattice);
-        let system = phases.time("assembly", || {
-            assemble_system(
-                comm,
-                positions,
-                &operators.neighbours,
-                &laplacian,
-                &operators.correctives,
-                &roles,
-                0.0,
-                &zeros,
-                &mut scratch,
-            )
-        })?;
+        let system = phases.time("assembly", || assemble(&laplacian, 0.0))?;
         let mut solver = Solver::new(
             comm,
             prefix,
             &KrylovDefaults::for_poisson(scheme.is_symmetric()),
         )?;
-        let mut solution = DistVector::new(comm, n_owned)?;
+        let mut solution = DistVector::new(comm, rows.len())?;
         let report = phases.time("solve", || {
             solver.set_operator(&system.matrix)?;
             solver.solve(&system.rhs, &mut solution)
         })?;
         iterations.push(report.iterations);
-        let rmse = rmse(
-            comm,
-            &solution.to_local_vec()?,
-            exact_owned,
-            lattice.unknowns,
-        );
+        let rmse = rmse(&domain, &solution.to_local_vec()?, &exact, unknowns);
         let paper_rmse = crate::paper::diffusion_rmse(geometry.divisions, scheme);
         steady.push(SchemeRmse {
             scheme,
@@ -281,19 +343,7 @@ pub fn run(
     let dt = time.dt_max;
     let shift = 1.0 / (geometry.diffusivity * dt);
     let laplacian = Laplacian::new(scheme, operators.kernel, &operators.lattice);
-    let system = phases.time("assembly", || {
-        assemble_system(
-            comm,
-            positions,
-            &operators.neighbours,
-            &laplacian,
-            &operators.correctives,
-            &roles,
-            shift,
-            &zeros,
-            &mut scratch,
-        )
-    })?;
+    let system = phases.time("assembly", || assemble(&laplacian, shift))?;
     let boundary_rhs = system.rhs.to_local_vec()?;
     let mut solver = Solver::new(
         comm,
@@ -302,15 +352,15 @@ pub fn run(
     )?;
     solver.set_operator(&system.matrix)?;
     solver.set_initial_guess_nonzero(true)?;
-    let mut phi = vec![0.0; n_owned];
-    let mut rhs = DistVector::new(comm, n_owned)?;
-    let mut solution = DistVector::new(comm, n_owned)?;
+    let mut phi = vec![0.0; rows.len()];
+    let mut rhs = DistVector::new(comm, rows.len())?;
+    let mut solution = DistVector::new(comm, rows.len())?;
     let (mut step, mut t, mut rate) = (0usize, 0.0f64, f64::INFINITY);
     let steady_mode = time.mode == crate::case::TimeMode::Steady;
-    let mut rhs_values = vec![0.0; n_owned];
+    let mut rhs_values = vec![0.0; rows.len()];
     let end_time = time.end;
     while t < end_time * (1.0 - 1e-12) && !(steady_mode && rate < time.steady_tolerance) {
-        for k in 0..n_owned {
+        for k in 0..rows.len() {
             rhs_values[k] = boundary_rhs[k] + shift * phi[k];
         }
         rhs.set_local(&rhs_values)?;
@@ -323,7 +373,7 @@ pub fn run(
             .zip(&phi)
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
-        rate = global_max(comm, change) / dt;
+        rate = domain.max(change) / dt;
         phi = next;
         step += 1;
         t += dt;
@@ -334,16 +384,20 @@ pub fn run(
                 end_time,
                 dt,
                 ksp_iterations: report.iterations,
-                particles: lattice.particles.len(),
+                particles: total_particles,
             },
             false,
         );
     }
-    let march_rmse = rmse(comm, &phi, exact_owned, lattice.unknowns);
+    let march_rmse = rmse(&domain, &phi, &exact, unknowns);
+    for (&i, &value) in system.row_particles.iter().zip(&phi) {
+        particles.pressure[i] = value;
+    }
+    write_solution(out_dir, geometry.side, domain.gather_owned(&particles))?;
     let result = DiffusionResult {
         divisions: geometry.divisions,
-        particles: lattice.particles.len(),
-        unknowns: lattice.unknowns,
+        particles: total_particles,
+        unknowns,
         scheme,
         march_rmse,
         march_paper_rmse: crate::paper::diffusion_rmse(geometry.divisions, scheme),
@@ -352,7 +406,8 @@ pub fn run(
         march_reached_steady: rate < time.steady_tolerance,
         march_final_rate: rate,
         steady,
-        corrective_fallbacks: operators.fallbacks,
+        corrective_fallbacks: domain.sum(operators.fallbacks as f64) as usize,
+        domain: domain.report(&particles),
     };
     Ok((result, solver))
 }
