@@ -4,6 +4,7 @@
 
 pub mod boundary;
 pub mod case;
+pub mod checkpoint;
 pub mod cli;
 pub mod domain;
 pub mod fluid;

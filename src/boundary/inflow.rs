@@ -86,6 +86,19 @@ impl Inflow {
         self.released_rows
     }
 
+    /// The nominal height of the lowest row, the next free id and the rows released (for a
+    /// checkpoint).
+    pub fn state(&self) -> (f64, u64, usize) {
+        (self.bottom, self.next_id, self.released_rows)
+    }
+
+    /// Continues from a checkpoint's [`Inflow::state`].
+    pub fn restore(&mut self, bottom: f64, next_id: u64, released_rows: usize) {
+        self.bottom = bottom;
+        self.next_id = next_id;
+        self.released_rows = released_rows;
+    }
+
     /// Moves the nominal row heights by one step of `dt` (the particles were moved by the
     /// projection step with the same `dt`).
     pub fn advance(&mut self, dt: f64) {

@@ -37,6 +37,19 @@ pub struct ParticleLedger {
     pub conserved: bool,
 }
 
+/// What a checkpoint keeps of the open boundaries: the inflow's nominal row height and id
+/// counter, the rows released, and the ledger's counts over all ranks.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OpenBoundaryState {
+    pub inflow_bottom: f64,
+    pub next_id: u64,
+    pub released_rows: usize,
+    pub initial: usize,
+    pub created: usize,
+    pub released: usize,
+    pub removed: usize,
+}
+
 /// The inflow and outflow of a jet run.
 #[derive(Clone, Debug)]
 pub struct OpenBoundaries {
@@ -89,6 +102,33 @@ impl OpenBoundaries {
             }
         }
         Ok(())
+    }
+
+    /// The state for a checkpoint (collective: the local counts are summed).
+    pub fn state(&self, domain: &dyn Domain) -> OpenBoundaryState {
+        let sum = |v: usize| domain.sum(v as f64).round() as usize;
+        let (inflow_bottom, next_id, released_rows) = self.inflow.state();
+        OpenBoundaryState {
+            inflow_bottom,
+            next_id,
+            released_rows,
+            initial: self.initial,
+            created: self.created,
+            released: sum(self.released_local),
+            removed: sum(self.removed_local),
+        }
+    }
+
+    /// Continues from a checkpoint's `state`; the global counts go to the first rank
+    /// (`first_rank`), so that the sums over ranks stay right on any rank count.
+    pub fn restore(&mut self, state: &OpenBoundaryState, first_rank: bool) {
+        self.inflow
+            .restore(state.inflow_bottom, state.next_id, state.released_rows);
+        self.initial = state.initial;
+        self.created = state.created;
+        let local = |v: usize| if first_rank { v } else { 0 };
+        self.released_local = local(state.released);
+        self.removed_local = local(state.removed);
     }
 
     /// The count over all ranks (collective).

@@ -373,6 +373,12 @@ pub struct Output {
     pub snapshots: bool,
     /// Simulated seconds between probe records, >= 0; 0 = every step. Default: 0.
     pub probe_interval: f64,
+    /// Write `checkpoint.bin` every this many steps (flow cases), and at the end; 0 = not
+    /// by steps. Default: 0.
+    pub checkpoint_steps: u64,
+    /// Write `checkpoint.bin` every this many minutes of wall time (flow cases), and at the
+    /// end, >= 0; 0 = not by time. Default: 0. (SIGINT/SIGTERM always write one.)
+    pub checkpoint_minutes: f64,
 }
 
 impl Default for Output {
@@ -381,6 +387,8 @@ impl Default for Output {
             interval: 0.0,
             snapshots: false,
             probe_interval: 0.0,
+            checkpoint_steps: 0,
+            checkpoint_minutes: 0.0,
         }
     }
 }

@@ -437,6 +437,7 @@ fn check_output(check: &mut Checker, case: &Case) {
     let output = &case.output;
     check.non_negative("output.interval", output.interval);
     check.non_negative("output.probe_interval", output.probe_interval);
+    check.non_negative("output.checkpoint_minutes", output.checkpoint_minutes);
     if output.snapshots && output.interval == 0.0 {
         check.fail(
             "output.snapshots",

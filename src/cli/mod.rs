@@ -1,9 +1,11 @@
 //! The `chlmps` command: argument parsing, start-up (MPI, then PETSc), and how failures end a
 //! run on every rank.
 //!
-//! Exit codes: 0 success; 2 bad input (command line or case file), reported once by rank 0,
-//! every rank exiting cleanly since every rank reads the same input; 1 an I/O failure; 3 a
-//! PETSc error; 4 a diverged or blown-up run. A diverged KSP solve is also collective (the
+//! Exit codes: 0 success; 2 bad input (command line, case file or a `--restart` checkpoint
+//! that does not fit), reported once by rank 0, every rank exiting cleanly since every rank
+//! reads the same input; 1 an I/O failure; 3 a PETSc error; 4 a diverged or blown-up run;
+//! 5 a flow run stopped by SIGINT or SIGTERM after writing its checkpoint and a summary with
+//! status `interrupted` (every rank stops at the same step). A diverged KSP solve is also collective (the
 //! converged reason comes from global norms, the same on every rank): reported once, clean
 //! exit. Any other runtime failure on more than one rank ends with `MPI_Abort`, so that no
 //! rank waits forever for a peer that has stopped.
@@ -62,6 +64,10 @@ struct RunArgs {
     /// No progress lines; errors are still reported.
     #[arg(long)]
     quiet: bool,
+    /// Continue a tank or jet run from this checkpoint (DIR/checkpoint.bin of an earlier
+    /// run of the same case; only time.end and [output] may differ).
+    #[arg(long, value_name = "CHECKPOINT")]
+    restart: Option<PathBuf>,
 }
 
 /// Why a run stopped early, and the exit code that says so.
@@ -76,6 +82,8 @@ pub enum Failure {
     /// A diverged or blown-up run (exit 4): detected collectively, every rank stops at the
     /// same step.
     Diverged(String),
+    /// A run stopped by SIGINT/SIGTERM after its checkpoint and summary (exit 5): collective.
+    Interrupted(String),
 }
 
 impl Failure {
@@ -85,6 +93,7 @@ impl Failure {
             Failure::Io(_) => 1,
             Failure::Petsc(crate::petsc::Error::Diverged { .. }) | Failure::Diverged(_) => 4,
             Failure::Petsc(_) => 3,
+            Failure::Interrupted(_) => 5,
         }
     }
 
@@ -94,6 +103,7 @@ impl Failure {
             self,
             Failure::Input(_)
                 | Failure::Diverged(_)
+                | Failure::Interrupted(_)
                 | Failure::Petsc(crate::petsc::Error::Diverged { .. })
         )
     }
@@ -102,9 +112,10 @@ impl Failure {
 impl std::fmt::Display for Failure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Failure::Input(message) | Failure::Io(message) | Failure::Diverged(message) => {
-                f.write_str(message)
-            }
+            Failure::Input(message)
+            | Failure::Io(message)
+            | Failure::Diverged(message)
+            | Failure::Interrupted(message) => f.write_str(message),
             Failure::Petsc(error) => write!(f, "{error}"),
         }
     }

@@ -3,9 +3,10 @@
 
 use super::{Failure, RunArgs};
 use crate::case::{Case, Geometry};
+use crate::checkpoint::{self, signals::StopRequest, CaseIdentity};
 use crate::output::progress::Progress;
 use crate::petsc::{Petsc, Solver};
-use crate::scenarios::flow::{self, FlowFailure};
+use crate::scenarios::flow::{self, FlowFailure, RunControls};
 use crate::scenarios::{diffusion, grid_poisson};
 use crate::summary::{IterationStats, SolverSummary, Summary};
 use crate::timing::PhaseTimes;
@@ -105,8 +106,14 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
     let petsc = Petsc::initialize(&petsc_argv(petsc_cli, &case.petsc.options))?;
     let mut phases = PhaseTimes::default();
     let outcome = run_scenario(world, &case, args, &out_dir, &mut phases)?;
+    let interrupted = outcome.interrupted.clone();
     let summary = Summary {
-        status: "complete".to_string(),
+        status: if interrupted.is_some() {
+            "interrupted"
+        } else {
+            "complete"
+        }
+        .to_string(),
         chlmps_version: env!("CARGO_PKG_VERSION").to_string(),
         case_name: case.case.name.clone(),
         case_file: args.case.display().to_string(),
@@ -133,7 +140,10 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
             println!("results: {}", out_dir.join("summary.json").display());
         }
     }
-    Ok(())
+    match interrupted {
+        Some(message) => Err(Failure::Interrupted(message)),
+        None => Ok(()),
+    }
 }
 
 /// What a scenario hands back for the summary.
@@ -143,6 +153,8 @@ struct Outcome {
     simulated_time: f64,
     solver: SolverSummary,
     results: serde_json::Value,
+    /// Set when a signal stopped the run: what happened and where the checkpoint is.
+    interrupted: Option<String>,
 }
 
 fn to_json<T: serde::Serialize>(value: &T) -> Result<serde_json::Value, Failure> {
@@ -158,6 +170,12 @@ fn run_scenario(
     phases: &mut PhaseTimes,
 ) -> Result<Outcome, Failure> {
     let show = world.rank() == 0 && !args.quiet;
+    if args.restart.is_some() && !matches!(case.geometry, Geometry::Tank(_) | Geometry::Jet(_)) {
+        return Err(Failure::Input(format!(
+            "{}: --restart applies to tank and jet cases only",
+            args.case.display()
+        )));
+    }
     match &case.geometry {
         Geometry::GridPoisson(geometry) => {
             let mut solver = phases.time("setup", || {
@@ -184,6 +202,7 @@ fn run_scenario(
                 simulated_time: 0.0,
                 solver: solver_summary(&solver, &[result.solve.iterations], Some(&result.solve))?,
                 results: to_json(&result)?,
+                interrupted: None,
             })
         }
         Geometry::UnitSquare(geometry) => {
@@ -198,6 +217,7 @@ fn run_scenario(
                 &mut progress,
                 &mut iterations,
             )?;
+            progress.finish();
             if show {
                 println!(
                     "diffusion L/D = {}: {} steps to t = {:.3} s, RMSE {:.6e} ({}; paper {})",
@@ -229,12 +249,29 @@ fn run_scenario(
                 simulated_time: result.march_time,
                 solver: solver_summary(&solver, &iterations, None)?,
                 results: to_json(&result)?,
+                interrupted: None,
             })
         }
         Geometry::Tank(_) | Geometry::Jet(_) => {
+            let case_identity = CaseIdentity::of(case, &args.case);
+            let restart = match &args.restart {
+                Some(path) => {
+                    let checkpoint =
+                        checkpoint::read(path, &case_identity).map_err(Failure::Input)?;
+                    Some((path.display().to_string(), checkpoint))
+                }
+                None => None,
+            };
+            let stop = StopRequest::install()
+                .map_err(|e| Failure::Io(format!("cannot install the signal handlers: {e}")))?;
+            let mut controls = RunControls {
+                case_identity,
+                restart,
+                stop,
+            };
             let mut progress = Progress::new(show);
             let mut iterations = Vec::new();
-            let (result, projection) = flow::run(
+            let flow_result = flow::run(
                 world,
                 case,
                 PPE_PREFIX,
@@ -242,7 +279,10 @@ fn run_scenario(
                 phases,
                 &mut progress,
                 &mut iterations,
-            )
+                &mut controls,
+            );
+            progress.finish();
+            let (result, projection) = flow_result
             .map_err(|failure| match failure {
                 FlowFailure::Input(message) => Failure::Input(message),
                 FlowFailure::Diverged(message) => Failure::Diverged(message),
@@ -301,6 +341,15 @@ fn run_scenario(
                 simulated_time: result.simulated_time,
                 solver: solver_summary(projection.solver(), &iterations, None)?,
                 results: to_json(&result)?,
+                interrupted: result.interrupted_by.as_ref().map(|signal| {
+                    format!(
+                        "interrupted by {signal} after step {} (t = {:.6e} s); checkpoint {}; \
+                         continue with --restart",
+                        result.steps,
+                        result.simulated_time,
+                        result.checkpoint.as_deref().unwrap_or("-")
+                    )
+                }),
             })
         }
     }

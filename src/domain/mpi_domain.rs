@@ -162,6 +162,31 @@ impl MpiDomain {
         self.halo = Plan::empty(size);
     }
 
+    /// The slab cuts and the imbalance right after the last balance (for a checkpoint).
+    pub fn layout(&self) -> (Vec<f64>, f64) {
+        (self.slabs.cuts().to_vec(), self.settled)
+    }
+
+    /// Keeps this rank's share of `particles` (every rank holds all of them, as read from a
+    /// checkpoint) in the slabs of `cuts`, with `settled` the imbalance after the last
+    /// balance, so that a restart on the same rank count decomposes as the run did.
+    /// Collective.
+    pub fn resume(&mut self, particles: &mut Particles, cuts: &[f64], settled: f64) {
+        assert_eq!(cuts.len() + 1, self.counts.len(), "cuts for another rank count");
+        let rank = self.rank();
+        self.slabs = Slabs::from_cuts(cuts.to_vec());
+        let keep: Vec<bool> = particles
+            .owned()
+            .map(|i| self.slabs.owner(particles.position[i].x) == rank)
+            .collect();
+        particles.retain_owned(|i| keep[i]);
+        sort_owned_by_id(particles);
+        self.counts = all_gather_counts(&self.comm, particles.n_owned);
+        self.initial_counts = self.counts.clone();
+        self.settled = settled;
+        self.halo = Plan::empty(self.counts.len());
+    }
+
     /// Sends the owned particles outside this rank's slab to their owners and appends the
     /// ones that arrive (halo dropped). Collective.
     fn migrate(&mut self, particles: &mut Particles) {

@@ -1,4 +1,6 @@
-//! What a run shows and writes: progress lines, and (in later stages) probes and snapshots.
+//! What a run shows and writes: progress lines, probes, state dumps and snapshots (VTU/PVTU/
+//! PVD for ParaView).
 pub mod dump;
 pub mod probes;
 pub mod progress;
+pub mod vtk;

@@ -1,8 +1,12 @@
 //! Progress lines of long runs, printed by rank 0: step, simulated time against the end, dt,
 //! KSP iterations, particles, wall time and an ETA from the simulated-time rate so far.
-//! One plain line per interval (at most every `min_interval` of wall time), so the output
-//! reads the same in a terminal, a CI log or a file.
+//! In a terminal the line is rewritten in place (carriage return) at most every 0.2 s; when
+//! stdout is not a terminal (CI, files), one plain line per interval (at most every 2 s of
+//! wall time). Under `mpirun` a rank's stdout is a pseudo-terminal whatever `mpirun`'s own
+//! output is, so there (`OMPI_COMM_WORLD_SIZE` or `PMI_SIZE` set) the plain lines are the
+//! default; `CHLMPS_PROGRESS=inline` or `=lines` chooses either way. A restarted run's ETA uses the rate since the restart.
 
+use std::io::{IsTerminal, Write};
 use std::time::{Duration, Instant};
 
 pub struct Progress {
@@ -10,6 +14,10 @@ pub struct Progress {
     started: Instant,
     last_print: Option<Instant>,
     min_interval: Duration,
+    /// Rewrite one line in place (stdout is a terminal).
+    in_place: bool,
+    /// Simulated time when this process started stepping (> 0 after a restart).
+    start_time: f64,
 }
 
 /// One step's figures for a progress line.
@@ -25,11 +33,35 @@ pub struct StepFigures {
 impl Progress {
     /// `enabled` is false on ranks other than 0 and with `--quiet`.
     pub fn new(enabled: bool) -> Progress {
+        let in_place = match std::env::var("CHLMPS_PROGRESS").as_deref() {
+            Ok("inline") => true,
+            Ok("lines") => false,
+            _ => {
+                std::io::stdout().is_terminal()
+                    && std::env::var_os("OMPI_COMM_WORLD_SIZE").is_none()
+                    && std::env::var_os("PMI_SIZE").is_none()
+            }
+        };
         Progress {
             enabled,
             started: Instant::now(),
             last_print: None,
-            min_interval: Duration::from_secs(2),
+            min_interval: Duration::from_millis(if in_place { 200 } else { 2000 }),
+            in_place,
+            start_time: 0.0,
+        }
+    }
+
+    /// The run continues from simulated time `time` (a restart): the ETA counts from here.
+    pub fn resume_from(&mut self, time: f64) {
+        self.start_time = time;
+        self.started = Instant::now();
+    }
+
+    /// Ends a line rewritten in place, so that what follows starts on its own line.
+    pub fn finish(&mut self) {
+        if self.enabled && self.in_place && self.last_print.is_some() {
+            println!();
         }
     }
 
@@ -47,15 +79,13 @@ impl Progress {
         }
         self.last_print = Some(now);
         let wall = now.duration_since(self.started).as_secs_f64();
-        let eta = if figures.time > 0.0 && figures.end_time > figures.time {
-            format!(
-                "{:.0} s",
-                wall * (figures.end_time - figures.time) / figures.time
-            )
+        let done = figures.time - self.start_time;
+        let eta = if done > 0.0 && figures.end_time > figures.time {
+            format!("{:.0} s", wall * (figures.end_time - figures.time) / done)
         } else {
             "-".to_string()
         };
-        println!(
+        let line = format!(
             "step {:>7}  t {:.4e} / {:.4e} s  dt {:.3e} s  ksp {:>4}  particles {}  wall {:.1} s  ETA {}",
             figures.step,
             figures.time,
@@ -66,5 +96,11 @@ impl Progress {
             wall,
             eta
         );
+        if self.in_place {
+            print!("\r{line}\x1b[K");
+            let _ = std::io::stdout().flush();
+        } else {
+            println!("{line}");
+        }
     }
 }

@@ -11,11 +11,20 @@
 //! Jets: after every step (and after the probes have read it) the inflow releases and
 //! creates its rows and the outflow removes the fluid past the plate's ends
 //! ([`crate::boundary`]); the summary reports the particle count ([`ParticleLedger`]).
+//!
+//! Outputs between steps (after the probes, before the open boundaries, so that the step's
+//! free-surface flags still match the particles): snapshots every `output.interval`
+//! ([`crate::output::vtk`]), checkpoints every `output.checkpoint_steps` steps or
+//! `output.checkpoint_minutes` minutes and at the end ([`crate::checkpoint`]). A SIGINT or
+//! SIGTERM on any rank stops every rank after the same step (a reduction each step), with a
+//! checkpoint. A run can start from a checkpoint instead of the initial state.
 
 use super::flow_probes::{
     analytic_pressure, probe_statistics, write_probe_csv, ProbeSeries, ProbeStatistics,
 };
 use crate::boundary::{OpenBoundaries, ParticleLedger};
+use crate::checkpoint::signals::StopRequest;
+use crate::checkpoint::{self, CaseIdentity, Checkpoint, FlowState, ProbeState};
 use crate::case::{Case, Geometry, ProbeSampling};
 use crate::domain::{Domain, DomainReport, MpiDomain, Start};
 use crate::fluid::{FluidModel, ProjectionStep, StepFailure};
@@ -23,12 +32,14 @@ use crate::geometry::build_initial;
 use crate::output::dump::{write_dump, write_particles_csv};
 use crate::output::probes::sample;
 use crate::output::progress::{Progress, StepFigures};
+use crate::output::vtk::{write_pvd, write_snapshot, SnapshotFields};
 use crate::particles::{ParticleKind, Particles};
 use crate::timing::PhaseTimes;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
 use serde::Serialize;
 use std::path::Path;
+use std::time::Instant;
 
 /// Why a flow run stopped early.
 #[derive(Debug)]
@@ -65,6 +76,68 @@ pub struct FlowResult {
     pub open_boundaries: Option<ParticleLedger>,
     /// The decomposition: particles per rank, balancing, time in migration and halo.
     pub domain: DomainReport,
+    /// The checkpoint this run started from, and its step (`None`: from t = 0).
+    pub restarted_from: Option<String>,
+    pub restart_step: Option<usize>,
+    /// The signal that stopped the run early (`None`: it reached its end).
+    pub interrupted_by: Option<String>,
+    /// The last checkpoint written, if any, and its step.
+    pub checkpoint: Option<String>,
+    pub checkpoint_step: Option<usize>,
+    /// Snapshots written (PVD entries, restarts included).
+    pub snapshots: usize,
+}
+
+/// How a flow run starts and stops: from a checkpoint or from t = 0, and the signal flag.
+pub struct RunControls {
+    pub case_identity: CaseIdentity,
+    /// A checkpoint read (and checked against the case) on every rank.
+    pub restart: Option<(String, Checkpoint)>,
+    pub stop: StopRequest,
+}
+
+impl ProbeSeries {
+    fn to_state(&self) -> ProbeState {
+        ProbeState {
+            times: self.times.clone(),
+            values: self.values.clone(),
+            analytic: self.analytic.clone(),
+        }
+    }
+}
+
+/// Gathers the state after a step to rank 0 and writes it there (collective).
+#[allow(clippy::too_many_arguments)]
+fn save_checkpoint(
+    comm: &SimpleCommunicator,
+    out_dir: &Path,
+    controls: &RunControls,
+    scalars: &FlowState,
+    particles: &Particles,
+    domain: &MpiDomain,
+    open: Option<&OpenBoundaries>,
+    series: &ProbeSeries,
+    iterations: &[i32],
+) -> Result<String, FlowFailure> {
+    let open_boundaries = open.map(|o| o.state(domain));
+    let gathered = domain.gather_owned(particles);
+    let path = out_dir.join(checkpoint::FILE_NAME);
+    if let Some(all) = gathered {
+        let (slab_cuts, settled_imbalance) = domain.layout();
+        let state = FlowState {
+            iterations: iterations.to_vec(),
+            probes: series.to_state(),
+            snapshots: scalars.snapshots.clone(),
+            open_boundaries,
+            slab_cuts,
+            settled_imbalance,
+            particles: all,
+            ..scalars.clone()
+        };
+        checkpoint::write(&path, &controls.case_identity, comm.size() as usize, &state)
+            .map_err(|e| FlowFailure::Io(format!("{}: cannot write the checkpoint: {e}", path.display())))?;
+    }
+    Ok(path.display().to_string())
 }
 
 /// The first owned fluid particle that left through a wall, and the wall.
@@ -99,7 +172,9 @@ pub const START_ON_RANK_ZERO: &str = "CHLMPS_START_ON_RANK_ZERO";
 /// by global id (the 1-vs-N-ranks comparison reads it).
 pub const FINAL_STATE: &str = "CHLMPS_FINAL_STATE";
 
-/// Runs a tank or jet case on `comm` and writes `probes.csv` into `out_dir` (rank 0).
+/// Runs a tank or jet case on `comm` (from t = 0 or from `controls.restart`) and writes
+/// `probes.csv` into `out_dir` (rank 0).
+#[allow(clippy::too_many_arguments)]
 pub fn run(
     comm: &SimpleCommunicator,
     case: &Case,
@@ -108,21 +183,39 @@ pub fn run(
     phases: &mut PhaseTimes,
     progress: &mut Progress,
     iterations: &mut Vec<i32>,
+    controls: &mut RunControls,
 ) -> Result<(FlowResult, ProjectionStep), FlowFailure> {
-    let initial = phases
-        .time("setup", || build_initial(case))
-        .map_err(FlowFailure::Input)?;
-    let mut particles = initial.particles;
-    // Every rank built the same particles; each keeps its slab. The imbalanced start is a
-    // hook for the balancing test only.
     let mut domain = MpiDomain::new(comm);
+    let restart = controls.restart.take();
+    let (mut particles, mut state) = match &restart {
+        None => {
+            let initial = phases
+                .time("setup", || build_initial(case))
+                .map_err(FlowFailure::Input)?;
+            (initial.particles, FlowState::default())
+        }
+        Some((_, checkpoint)) => {
+            let mut state = checkpoint.state.clone();
+            (std::mem::take(&mut state.particles), state)
+        }
+    };
+    // Every rank built (or read) the same particles; each keeps its slab: a restart on the
+    // rank count of the checkpoint keeps its cuts. The imbalanced start is a hook for the
+    // balancing test only.
+    let same_layout = restart.as_ref().is_some_and(|(_, c)| {
+        c.ranks == comm.size() as usize && state.slab_cuts.len() + 1 == c.ranks
+    });
     let start = if std::env::var_os(START_ON_RANK_ZERO).is_some() {
         Start::AllOnFirstRank
     } else {
         Start::Balanced
     };
     phases.time("halo_and_migration", || {
-        domain.distribute(&mut particles, start)
+        if same_layout {
+            domain.resume(&mut particles, &state.slab_cuts, state.settled_imbalance);
+        } else {
+            domain.distribute(&mut particles, start);
+        }
     });
     // Fits read halo copies, which must then be at the positions of the end of the step.
     let probes_read_halo = comm.size() > 1
@@ -136,6 +229,9 @@ pub fn run(
     let (d0, n0, kernel) = (model.d0, model.lattice.n0, model.kernel);
     let initial_count = domain.sum(particles.n_owned as f64).round() as usize;
     let mut open = OpenBoundaries::for_case(case, d0, kernel.re, initial_count);
+    if let (Some(open), Some(saved)) = (open.as_mut(), state.open_boundaries.as_ref()) {
+        open.restore(saved, comm.rank() == 0);
+    }
     let scheme = model.scheme_name();
     let mut projection = ProjectionStep::new(comm, model, prefix).map_err(FlowFailure::Petsc)?;
     let time = case
@@ -143,33 +239,46 @@ pub fn run(
         .as_ref()
         .expect("validated: flow cases have [time]");
     let mut series = ProbeSeries::new(case);
-    let (mut t, mut step, mut max_speed_run) = (0.0f64, 0usize, 0.0f64);
-    let (mut corrective_fallbacks, mut gradient_fallbacks) = (0, 0);
-    let (mut shifts_limited, mut max_shift) = (0, 0.0f64);
-    let mut next_probe_time = 0.0;
+    if restart.is_some() {
+        let saved = std::mem::take(&mut state.probes);
+        if saved.values.len() != series.values.len() {
+            return Err(FlowFailure::Input(
+                "the checkpoint has another number of probes than the case".into(),
+            ));
+        }
+        (series.times, series.values, series.analytic) = (saved.times, saved.values, saved.analytic);
+        *iterations = std::mem::take(&mut state.iterations);
+    }
+    let restart_step = restart.as_ref().map(|_| state.step);
+    progress.resume_from(state.t);
     // Diagnostics: CHLMPS_DUMP_INTERVAL=<seconds> dumps the particles every so often.
     let dump_interval: Option<f64> = std::env::var("CHLMPS_DUMP_INTERVAL")
         .ok()
         .and_then(|v| v.parse().ok())
         .filter(|&v: &f64| v > 0.0);
-    let mut next_dump_time = 0.0;
-    while t < time.end * (1.0 - 1e-12) {
+    let output = &case.output;
+    let checkpointing = output.checkpoint_steps > 0 || output.checkpoint_minutes > 0.0;
+    let mut last_checkpoint: Option<(String, usize)> = None;
+    let mut last_checkpoint_wall = Instant::now();
+    let mut interrupted_by: Option<String> = None;
+    while state.t < time.end * (1.0 - 1e-12) {
+        let (t, step) = (state.t, state.step + 1);
         let max_speed = domain.max(
             (0..particles.n_owned)
                 .map(|i| particles.velocity[i].norm())
                 .fold(0.0, f64::max),
         );
-        max_speed_run = max_speed_run.max(max_speed);
+        state.max_speed = state.max_speed.max(max_speed);
         let dt = projection.model.time_step(max_speed).min(time.end - t);
         let report = projection.step(comm, &mut particles, &mut domain, t, dt, phases);
-        step += 1;
+        state.step = step;
         let failure = match report {
             Ok(report) => {
                 iterations.push(report.ksp.iterations);
-                corrective_fallbacks += report.corrective_fallbacks;
-                gradient_fallbacks += report.gradient_fallbacks;
-                shifts_limited += report.shifts_limited;
-                max_shift = max_shift.max(report.max_shift);
+                state.corrective_fallbacks += report.corrective_fallbacks;
+                state.gradient_fallbacks += report.gradient_fallbacks;
+                state.shifts_limited += report.shifts_limited;
+                state.max_shift = state.max_shift.max(report.max_shift);
                 progress.step(
                     &StepFigures {
                         step,
@@ -229,16 +338,17 @@ pub fn run(
                 "{when}: {reason}; particles dumped to {dumps}"
             )));
         }
-        t += dt;
+        let t = t + dt;
+        state.t = t;
         if let Some(interval) = dump_interval {
-            if t >= next_dump_time - 1e-15 {
-                next_dump_time = t + interval;
+            if t >= state.next_dump_time - 1e-15 {
+                state.next_dump_time = t + interval;
                 let _ = write_dump(out_dir, step, comm.rank(), &particles);
             }
         }
         let probe_interval = case.output.probe_interval;
-        if t >= next_probe_time - 1e-15 {
-            next_probe_time = t + probe_interval;
+        if t >= state.next_probe_time - 1e-15 {
+            state.next_probe_time = t + probe_interval;
             series.times.push(t);
             if probes_read_halo {
                 domain.refresh_halo_motion(&mut particles);
@@ -257,6 +367,26 @@ pub fn run(
                 }
             }
         }
+        if output.snapshots && t >= state.next_snapshot_time - 1e-15 {
+            state.next_snapshot_time = t + output.interval;
+            let fields = SnapshotFields {
+                surface: projection.surface_flags(),
+                n0,
+                rank: comm.rank(),
+            };
+            let size = comm.size() as usize;
+            let written = phases.time("output", || {
+                let file = write_snapshot(out_dir, step, size, &particles, &fields)?;
+                state.snapshots.push((t, file));
+                if comm.rank() == 0 {
+                    write_pvd(out_dir, &state.snapshots)?;
+                }
+                Ok::<(), std::io::Error>(())
+            });
+            written.map_err(|e| {
+                FlowFailure::Io(format!("{}: cannot write a snapshot: {e}", out_dir.display()))
+            })?;
+        }
         if let Some(open) = open.as_mut() {
             let result = phases.time("open_boundaries", || {
                 open.after_step(&mut particles, &domain, dt)
@@ -268,7 +398,40 @@ pub fn run(
                 )));
             }
         }
+        // Every rank takes the same decision: the signal and the wall clock (rank 0's) go
+        // through reductions.
+        let signal = domain.max(controls.stop.signal_number() as f64) as i32;
+        let stop = domain.any(controls.stop.requested());
+        let by_steps = output.checkpoint_steps > 0 && step as u64 % output.checkpoint_steps == 0;
+        let by_time = output.checkpoint_minutes > 0.0
+            && domain.any(
+                comm.rank() == 0
+                    && last_checkpoint_wall.elapsed().as_secs_f64()
+                        >= 60.0 * output.checkpoint_minutes,
+            );
+        if stop || by_steps || by_time {
+            let path = phases.time("output", || {
+                save_checkpoint(
+                    comm, out_dir, controls, &state, &particles, &domain, open.as_ref(), &series,
+                    iterations,
+                )
+            })?;
+            last_checkpoint = Some((path, step));
+            last_checkpoint_wall = Instant::now();
+        }
+        if stop {
+            interrupted_by = Some(StopRequest::name_of(signal).to_string());
+            break;
+        }
     }
+    if checkpointing && interrupted_by.is_none() && last_checkpoint.as_ref().is_none_or(|c| c.1 != state.step) {
+        let path = save_checkpoint(
+            comm, out_dir, controls, &state, &particles, &domain, open.as_ref(), &series,
+            iterations,
+        )?;
+        last_checkpoint = Some((path, state.step));
+    }
+    let (t, step) = (state.t, state.step);
     if std::env::var_os(FINAL_STATE).is_some() {
         if let Some(all) = domain.gather_owned(&particles) {
             write_particles_csv(&out_dir.join("final-state.csv"), &all)
@@ -291,15 +454,21 @@ pub fn run(
         ) as usize,
         steps: step,
         simulated_time: t,
-        max_speed: max_speed_run,
+        max_speed: state.max_speed,
         probes,
-        corrective_fallbacks,
-        gradient_fallbacks,
-        shifts_limited,
-        max_shift_over_d0: max_shift / d0,
+        corrective_fallbacks: state.corrective_fallbacks,
+        gradient_fallbacks: state.gradient_fallbacks,
+        shifts_limited: state.shifts_limited,
+        max_shift_over_d0: state.max_shift / d0,
         all_inside: !domain.any(escaped(case, open.as_ref(), &particles, d0).is_some()),
         open_boundaries: open.as_ref().map(|o| o.ledger(&particles, &domain)),
         domain: domain.report(&particles),
+        restarted_from: restart.as_ref().map(|(path, _)| path.clone()),
+        restart_step,
+        interrupted_by,
+        checkpoint: last_checkpoint.as_ref().map(|c| c.0.clone()),
+        checkpoint_step: last_checkpoint.as_ref().map(|c| c.1),
+        snapshots: state.snapshots.len(),
     };
     Ok((result, projection))
 }

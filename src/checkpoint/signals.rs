@@ -1,0 +1,55 @@
+//! SIGINT and SIGTERM during a flow run: the handler only sets a flag (signal-hook); the
+//! time loop reads it once per step and, through a reduction over every rank, all ranks stop
+//! after the same step, write a checkpoint and a summary with status `interrupted`. A second
+//! signal while the flag is already set ends the process at once (the default action).
+
+use signal_hook::consts::{SIGINT, SIGTERM};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
+
+/// Whether a stop was asked for, and by which signal.
+#[derive(Clone)]
+pub struct StopRequest {
+    stop: Arc<AtomicBool>,
+    signal: Arc<AtomicUsize>,
+}
+
+impl StopRequest {
+    /// Installs the handlers for SIGINT and SIGTERM.
+    pub fn install() -> std::io::Result<StopRequest> {
+        let request = StopRequest::never();
+        for signal in [SIGINT, SIGTERM] {
+            signal_hook::flag::register_conditional_shutdown(signal, 1, request.stop.clone())?;
+            signal_hook::flag::register_usize(signal, request.signal.clone(), signal as usize)?;
+            signal_hook::flag::register(signal, request.stop.clone())?;
+        }
+        Ok(request)
+    }
+
+    /// A request that is never set (no handler).
+    pub fn never() -> StopRequest {
+        StopRequest {
+            stop: Arc::new(AtomicBool::new(false)),
+            signal: Arc::new(AtomicUsize::new(0)),
+        }
+    }
+
+    /// Whether this process received SIGINT or SIGTERM.
+    pub fn requested(&self) -> bool {
+        self.stop.load(Ordering::SeqCst)
+    }
+
+    /// The number of the signal received (0 if none, or on a rank that received none).
+    pub fn signal_number(&self) -> i32 {
+        self.signal.load(Ordering::SeqCst) as i32
+    }
+
+    /// The name of signal `number`.
+    pub fn name_of(number: i32) -> &'static str {
+        match number {
+            SIGINT => "SIGINT",
+            SIGTERM => "SIGTERM",
+            _ => "a signal",
+        }
+    }
+}
