@@ -71,7 +71,9 @@ impl<'a> Decoder<'a> {
         Ok(slice)
     }
     pub fn u64(&mut self) -> DecodeResult<u64> {
-        Ok(u64::from_le_bytes(self.take(8)?.try_into().expect("8 bytes")))
+        Ok(u64::from_le_bytes(
+            self.take(8)?.try_into().expect("8 bytes"),
+        ))
     }
     pub fn usize(&mut self) -> DecodeResult<usize> {
         usize::try_from(self.u64()?).map_err(|e| e.to_string())
@@ -80,7 +82,9 @@ impl<'a> Decoder<'a> {
         Ok(f64::from_bits(self.u64()?))
     }
     pub fn i32(&mut self) -> DecodeResult<i32> {
-        Ok(i32::from_le_bytes(self.take(4)?.try_into().expect("4 bytes")))
+        Ok(i32::from_le_bytes(
+            self.take(4)?.try_into().expect("4 bytes"),
+        ))
     }
     pub fn bool(&mut self) -> DecodeResult<bool> {
         match self.take(1)?[0] {
@@ -93,7 +97,10 @@ impl<'a> Decoder<'a> {
     fn len(&mut self, width: usize) -> DecodeResult<usize> {
         let n = self.usize()?;
         if n.saturating_mul(width) > self.bytes.len() - self.at {
-            return Err(format!("length {n} at byte {} runs past the end", self.at - 8));
+            return Err(format!(
+                "length {n} at byte {} runs past the end",
+                self.at - 8
+            ));
         }
         Ok(n)
     }
@@ -122,7 +129,10 @@ impl<'a> Decoder<'a> {
         if self.at == self.bytes.len() {
             Ok(())
         } else {
-            Err(format!("{} unread bytes at the end", self.bytes.len() - self.at))
+            Err(format!(
+                "{} unread bytes at the end",
+                self.bytes.len() - self.at
+            ))
         }
     }
 }

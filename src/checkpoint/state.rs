@@ -103,7 +103,12 @@ impl FlowState {
         e.f64s(&component(&p.velocity, 1));
         e.f64s(&p.pressure[..n]);
         e.f64s(&p.pnd[..n]);
-        e.bytes(&p.kind[..n].iter().map(|&k| kind_code(k)).collect::<Vec<u8>>());
+        e.bytes(
+            &p.kind[..n]
+                .iter()
+                .map(|&k| kind_code(k))
+                .collect::<Vec<u8>>(),
+        );
         e.u64s(&p.global_id[..n]);
     }
 
@@ -146,17 +151,30 @@ impl FlowState {
         let (x, y, u, v) = (d.f64s()?, d.f64s()?, d.f64s()?, d.f64s()?);
         let (pressure, pnd, kinds, ids) = (d.f64s()?, d.f64s()?, d.bytes()?, d.u64s()?);
         let n = x.len();
-        if [y.len(), u.len(), v.len(), pressure.len(), pnd.len(), kinds.len(), ids.len()]
-            .iter()
-            .any(|&len| len != n)
+        if [
+            y.len(),
+            u.len(),
+            v.len(),
+            pressure.len(),
+            pnd.len(),
+            kinds.len(),
+            ids.len(),
+        ]
+        .iter()
+        .any(|&len| len != n)
         {
             return Err("the particle arrays differ in length".into());
         }
         let mut particles = Particles::with_capacity(n);
         for i in 0..n {
-            let kind =
-                kind_from_code(kinds[i]).ok_or_else(|| format!("bad particle kind {}", kinds[i]))?;
-            let k = particles.push(Vector::new(x[i], y[i]), Vector::new(u[i], v[i]), kind, ids[i]);
+            let kind = kind_from_code(kinds[i])
+                .ok_or_else(|| format!("bad particle kind {}", kinds[i]))?;
+            let k = particles.push(
+                Vector::new(x[i], y[i]),
+                Vector::new(u[i], v[i]),
+                kind,
+                ids[i],
+            );
             particles.pressure[k] = pressure[i];
             particles.pnd[k] = pnd[i];
         }

@@ -282,8 +282,7 @@ fn run_scenario(
                 &mut controls,
             );
             progress.finish();
-            let (result, projection) = flow_result
-            .map_err(|failure| match failure {
+            let (result, projection) = flow_result.map_err(|failure| match failure {
                 FlowFailure::Input(message) => Failure::Input(message),
                 FlowFailure::Diverged(message) => Failure::Diverged(message),
                 FlowFailure::Petsc(error) => Failure::Petsc(error),

@@ -172,7 +172,11 @@ impl MpiDomain {
     /// balance, so that a restart on the same rank count decomposes as the run did.
     /// Collective.
     pub fn resume(&mut self, particles: &mut Particles, cuts: &[f64], settled: f64) {
-        assert_eq!(cuts.len() + 1, self.counts.len(), "cuts for another rank count");
+        assert_eq!(
+            cuts.len() + 1,
+            self.counts.len(),
+            "cuts for another rank count"
+        );
         let rank = self.rank();
         self.slabs = Slabs::from_cuts(cuts.to_vec());
         let keep: Vec<bool> = particles

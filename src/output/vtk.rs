@@ -28,7 +28,10 @@ pub const KINDS: [ParticleKind; 5] = [
 
 /// The code of `kind` ([`KINDS`]).
 pub fn kind_code(kind: ParticleKind) -> u8 {
-    KINDS.iter().position(|&k| k == kind).expect("every kind is listed") as u8
+    KINDS
+        .iter()
+        .position(|&k| k == kind)
+        .expect("every kind is listed") as u8
 }
 
 /// The kind of `code`, if any.
@@ -90,7 +93,13 @@ fn point_blocks(particles: &Particles, fields: &SnapshotFields) -> Vec<Block> {
     let f64s = |v: f64| v.to_le_bytes().to_vec();
     let vectors = |i: usize| [particles.velocity[i].x, particles.velocity[i].y, 0.0];
     vec![
-        block("Float64", "pressure", 1, particles.pressure[..n].iter().copied(), f64s),
+        block(
+            "Float64",
+            "pressure",
+            1,
+            particles.pressure[..n].iter().copied(),
+            f64s,
+        ),
         block("Float64", "velocity", 3, (0..n).flat_map(vectors), f64s),
         block(
             "Float64",
@@ -295,7 +304,12 @@ mod tests {
     #[test]
     fn the_appended_blocks_sit_at_their_offsets() {
         let mut particles = Particles::new();
-        particles.push(Vector::new(0.5, 0.25), Vector::new(1.0, -1.0), ParticleKind::Fluid, 7);
+        particles.push(
+            Vector::new(0.5, 0.25),
+            Vector::new(1.0, -1.0),
+            ParticleKind::Fluid,
+            7,
+        );
         particles.pressure[0] = 981.0;
         let fields = SnapshotFields {
             surface: &[true],

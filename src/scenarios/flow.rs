@@ -23,9 +23,9 @@ use super::flow_probes::{
     analytic_pressure, probe_statistics, write_probe_csv, ProbeSeries, ProbeStatistics,
 };
 use crate::boundary::{OpenBoundaries, ParticleLedger};
+use crate::case::{Case, Geometry, ProbeSampling};
 use crate::checkpoint::signals::StopRequest;
 use crate::checkpoint::{self, CaseIdentity, Checkpoint, FlowState, ProbeState};
-use crate::case::{Case, Geometry, ProbeSampling};
 use crate::domain::{Domain, DomainReport, MpiDomain, Start};
 use crate::fluid::{FluidModel, ProjectionStep, StepFailure};
 use crate::geometry::build_initial;
@@ -134,8 +134,14 @@ fn save_checkpoint(
             particles: all,
             ..scalars.clone()
         };
-        checkpoint::write(&path, &controls.case_identity, comm.size() as usize, &state)
-            .map_err(|e| FlowFailure::Io(format!("{}: cannot write the checkpoint: {e}", path.display())))?;
+        checkpoint::write(&path, &controls.case_identity, comm.size() as usize, &state).map_err(
+            |e| {
+                FlowFailure::Io(format!(
+                    "{}: cannot write the checkpoint: {e}",
+                    path.display()
+                ))
+            },
+        )?;
     }
     Ok(path.display().to_string())
 }
@@ -246,7 +252,8 @@ pub fn run(
                 "the checkpoint has another number of probes than the case".into(),
             ));
         }
-        (series.times, series.values, series.analytic) = (saved.times, saved.values, saved.analytic);
+        (series.times, series.values, series.analytic) =
+            (saved.times, saved.values, saved.analytic);
         *iterations = std::mem::take(&mut state.iterations);
     }
     let restart_step = restart.as_ref().map(|_| state.step);
@@ -384,7 +391,10 @@ pub fn run(
                 Ok::<(), std::io::Error>(())
             });
             written.map_err(|e| {
-                FlowFailure::Io(format!("{}: cannot write a snapshot: {e}", out_dir.display()))
+                FlowFailure::Io(format!(
+                    "{}: cannot write a snapshot: {e}",
+                    out_dir.display()
+                ))
             })?;
         }
         if let Some(open) = open.as_mut() {
@@ -400,8 +410,9 @@ pub fn run(
         }
         // Every rank takes the same decision: the signal and the wall clock (rank 0's) go
         // through reductions.
-        let signal = domain.max(controls.stop.signal_number() as f64) as i32;
+        // (the flag is set after the signal number: read it first)
         let stop = domain.any(controls.stop.requested());
+        let signal = domain.max(controls.stop.signal_number() as f64) as i32;
         let by_steps = output.checkpoint_steps > 0 && step as u64 % output.checkpoint_steps == 0;
         let by_time = output.checkpoint_minutes > 0.0
             && domain.any(
@@ -412,7 +423,14 @@ pub fn run(
         if stop || by_steps || by_time {
             let path = phases.time("output", || {
                 save_checkpoint(
-                    comm, out_dir, controls, &state, &particles, &domain, open.as_ref(), &series,
+                    comm,
+                    out_dir,
+                    controls,
+                    &state,
+                    &particles,
+                    &domain,
+                    open.as_ref(),
+                    &series,
                     iterations,
                 )
             })?;
@@ -424,9 +442,19 @@ pub fn run(
             break;
         }
     }
-    if checkpointing && interrupted_by.is_none() && last_checkpoint.as_ref().is_none_or(|c| c.1 != state.step) {
+    if checkpointing
+        && interrupted_by.is_none()
+        && last_checkpoint.as_ref().is_none_or(|c| c.1 != state.step)
+    {
         let path = save_checkpoint(
-            comm, out_dir, controls, &state, &particles, &domain, open.as_ref(), &series,
+            comm,
+            out_dir,
+            controls,
+            &state,
+            &particles,
+            &domain,
+            open.as_ref(),
+            &series,
             iterations,
         )?;
         last_checkpoint = Some((path, state.step));

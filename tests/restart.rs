@@ -1,0 +1,293 @@
+//! Checkpoint and restart. With steps of exactly 2^-10 s (so that t adds up without
+//! rounding), a run of 2N steps against N steps, a checkpoint, and a restart for N more:
+//! - on the same rank count (2) the final particle states and probes.csv are identical,
+//!   byte for byte, for the tank at rest and for the jet (whose inflow releases rows in both
+//!   halves: the open-boundary state is in the checkpoint);
+//! - the 2-rank checkpoint resumed on 1 rank agrees within the solver tolerance (rtol 1e-12:
+//!   max |dp| / max |p| <= 1e-6, positions within 1e-9 m);
+//! - a checkpoint of another case is refused, naming both cases;
+//! - SIGTERM to one rank of a 2-rank run stops both after the same step, with exit code 5, a
+//!   checkpoint and a summary with status "interrupted"; the checkpoint restarts.
+
+mod common;
+
+use common::{mpirun_with_env, read_summary, scratch_dir, write_case, Finished};
+use std::collections::BTreeMap;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const LIMIT: Duration = Duration::from_secs(300);
+const DT: f64 = 0.0009765625;
+const TIGHT: [&str; 2] = ["-ppe_ksp_rtol", "1e-12"];
+
+/// `file` at d0 = 10 mm with dt = 2^-10 s for `steps` steps, checkpoints every `every`
+/// steps, no snapshots.
+fn case_text(file: &str, steps: usize, every: usize) -> String {
+    let text =
+        std::fs::read_to_string(common::repo_root().join("cases").join(file)).expect("read case");
+    let mut text = text.replace("d0 = 0.005", "d0 = 0.01");
+    for old in ["dt_max = 1e-4", "dt_max = 2e-4"] {
+        text = text.replace(old, &format!("dt_max = {DT}"));
+    }
+    for old in ["end = 0.5 ", "end = 1.2 "] {
+        text = text.replace(old, &format!("end = {} ", steps as f64 * DT));
+    }
+    text.replace("snapshots = true", "snapshots = false")
+        .replace("[output]", &format!("[output]\ncheckpoint_steps = {every}"))
+}
+
+/// Runs `case` on `ranks` ranks into `dir/name` (with the final state), optionally from
+/// `restart`; returns the output directory.
+fn run(ranks: usize, case: &str, out: &Path, restart: Option<&Path>, petsc: &[&str]) -> Finished {
+    let out = out.display().to_string();
+    let restart = restart.map(|p| p.display().to_string());
+    let mut args = vec!["run", case, "--out", &out, "--quiet"];
+    if let Some(restart) = &restart {
+        args.extend(["--restart", restart]);
+    }
+    args.extend(petsc);
+    mpirun_with_env(ranks, &[("CHLMPS_FINAL_STATE", "1")], &args, LIMIT)
+}
+
+fn ok(finished: Finished) {
+    assert_eq!(finished.code, Some(0), "{}", finished.describe());
+}
+
+/// 2N steps in one go (`full`) and N steps (`half`) on `ranks`; returns both directories.
+fn full_and_half(
+    tag: &str,
+    file: &str,
+    n: usize,
+    ranks: usize,
+    petsc: &[&str],
+) -> (PathBuf, PathBuf, String) {
+    let dir = scratch_dir(tag);
+    let full = write_case(&dir, "full.toml", &case_text(file, 2 * n, n));
+    let half = write_case(&dir, "half.toml", &case_text(file, n, n));
+    ok(run(ranks, &full, &dir.join("full"), None, petsc));
+    ok(run(ranks, &half, &dir.join("half"), None, petsc));
+    (dir.join("full"), dir.join("half"), full)
+}
+
+fn bitwise_restart(tag: &str, file: &str, n: usize) -> serde_json::Value {
+    let (full, half, full_case) = full_and_half(tag, file, n, 2, &[]);
+    let resumed = full.with_file_name("resumed");
+    ok(run(
+        2,
+        &full_case,
+        &resumed,
+        Some(&half.join("checkpoint.bin")),
+        &[],
+    ));
+    for name in ["final-state.csv", "probes.csv"] {
+        let (a, b) = (full.join(name), resumed.join(name));
+        let (a, b) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+        assert!(
+            a == b,
+            "{tag}: {name} differs between the run in one go and the restart"
+        );
+    }
+    let summary = read_summary(&resumed);
+    assert_eq!(summary["status"], "complete");
+    assert_eq!(summary["steps"], 2 * n);
+    assert_eq!(summary["results"]["restart_step"], n);
+    let one_go = read_summary(&full);
+    assert_eq!(
+        summary["solver"]["iterations"],
+        one_go["solver"]["iterations"]
+    );
+    summary
+}
+
+#[test]
+fn a_tank_restarted_on_the_same_rank_count_continues_bit_for_bit() {
+    bitwise_restart("restart-tank", "hydrostatic.toml", 4);
+}
+
+#[test]
+fn a_jet_restarted_on_the_same_rank_count_continues_bit_for_bit() {
+    // a row is released every d0 / U = 7.6 ms, about 8 steps: twice in each half
+    let summary = bitwise_restart("restart-jet", "jet-coarse.toml", 20);
+    let ledger = &summary["results"]["open_boundaries"];
+    assert!(ledger["released_rows"].as_u64().unwrap() >= 4, "{ledger}");
+    assert_eq!(ledger["conserved"], true, "{ledger}");
+}
+
+/// `global id -> (kind, x, y, pressure)` of a final-state.csv.
+fn final_state(dir: &Path) -> BTreeMap<u64, (String, f64, f64, f64)> {
+    let text = std::fs::read_to_string(dir.join("final-state.csv")).expect("final-state.csv");
+    text.lines()
+        .skip(1)
+        .map(|line| {
+            let f: Vec<&str> = line.split(',').collect();
+            let number = |k: usize| f[k].parse::<f64>().unwrap();
+            (
+                f[0].parse().unwrap(),
+                (f[1].to_string(), number(2), number(3), number(6)),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn a_two_rank_checkpoint_resumes_on_one_rank_within_the_solver_tolerance() {
+    let (full, half, full_case) = full_and_half("restart-1-rank", "hydrostatic.toml", 4, 2, &TIGHT);
+    let resumed = full.with_file_name("resumed-1");
+    ok(run(
+        1,
+        &full_case,
+        &resumed,
+        Some(&half.join("checkpoint.bin")),
+        &TIGHT,
+    ));
+    let (a, b) = (final_state(&full), final_state(&resumed));
+    assert!(a.keys().eq(b.keys()), "different particles");
+    let p_max = a.values().map(|s| s.3.abs()).fold(0.0, f64::max);
+    let (mut dp, mut dr) = (0.0f64, 0.0f64);
+    for (id, s) in &a {
+        let t = &b[id];
+        assert_eq!(s.0, t.0, "kind of {id}");
+        dr = dr.max((s.1 - t.1).abs()).max((s.2 - t.2).abs());
+        dp = dp.max((s.3 - t.3).abs());
+    }
+    eprintln!(
+        "2 ranks vs 1 rank after a restart: max |dp|/max |p| = {:.3e}, max |dr| = {dr:.3e} m",
+        dp / p_max
+    );
+    assert!(dp / p_max <= 1e-6, "max |dp| / max |p| = {:e}", dp / p_max);
+    assert!(dr <= 1e-9, "positions differ by {dr:e} m");
+    assert!(p_max > 500.0, "max pressure {p_max}");
+}
+
+#[test]
+fn a_checkpoint_of_another_case_is_refused_naming_both() {
+    let (_, half, _) = full_and_half("restart-mismatch", "hydrostatic.toml", 2, 1, &[]);
+    let dir = half.parent().unwrap().to_path_buf();
+    let other = case_text("hydrostatic.toml", 4, 2)
+        .replace("name = \"hydrostatic\"", "name = \"denser\"")
+        .replace("density = 1000.0", "density = 1100.0");
+    let other = write_case(&dir, "other.toml", &other);
+    let finished = run(
+        1,
+        &other,
+        &dir.join("other"),
+        Some(&half.join("checkpoint.bin")),
+        &[],
+    );
+    assert_eq!(finished.code, Some(2), "{}", finished.describe());
+    let message = &finished.stderr;
+    for part in [
+        "checkpoint.bin",
+        "'hydrostatic'",
+        "half.toml",
+        "'denser'",
+        "other.toml",
+    ] {
+        assert!(message.contains(part), "message lacks {part}: {message}");
+    }
+    assert!(!dir.join("other/summary.json").exists());
+}
+
+/// The pids of the `chlmps` processes whose command line mentions `marker`.
+fn ranks_running(marker: &str) -> Vec<u32> {
+    let mut pids = Vec::new();
+    for entry in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Some(pid) = entry
+            .file_name()
+            .to_str()
+            .and_then(|s| s.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        let comm = std::fs::read_to_string(format!("/proc/{pid}/comm")).unwrap_or_default();
+        let cmdline = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
+        if comm.trim() == "chlmps" && String::from_utf8_lossy(&cmdline).contains(marker) {
+            pids.push(pid);
+        }
+    }
+    pids.sort_unstable();
+    pids
+}
+
+#[test]
+fn sigterm_to_one_rank_stops_all_with_a_checkpoint_and_an_interrupted_summary() {
+    let dir = scratch_dir("restart-sigterm");
+    // long enough never to end by itself within the test
+    let case = write_case(
+        &dir,
+        "long.toml",
+        &case_text("hydrostatic.toml", 100_000, 1_000_000),
+    );
+    let out = dir.join("out");
+    let mut child = Command::new("mpirun")
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .args([
+            "-n",
+            "2",
+            "--bind-to",
+            "none",
+            common::chlmps_binary(),
+            "run",
+            &case,
+            "--out",
+        ])
+        .arg(&out)
+        .current_dir(common::repo_root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start mpirun");
+    // wait for the first progress line (step 1 done), then signal rank 1 only
+    let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
+    let started = Instant::now();
+    let first = lines.next().expect("a progress line").expect("stdout");
+    assert!(first.starts_with("step"), "{first}");
+    let ranks = loop {
+        let ranks = ranks_running(&case);
+        if ranks.len() == 2 || started.elapsed() > LIMIT {
+            break ranks;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert_eq!(ranks.len(), 2, "rank processes {ranks:?}");
+    let status = Command::new("kill")
+        .args(["-TERM", &ranks[1].to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let rest: Vec<String> = lines.map_while(Result::ok).collect();
+    let code = child.wait().expect("wait for mpirun").code();
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
+    assert_eq!(code, Some(5), "stdout {rest:?}\nstderr {stderr}");
+    assert!(stderr.contains("interrupted by SIGTERM"), "{stderr}");
+    let summary = read_summary(&out);
+    assert_eq!(summary["status"], "interrupted");
+    assert_eq!(summary["results"]["interrupted_by"], "SIGTERM");
+    let steps = summary["steps"].as_u64().unwrap() as usize;
+    assert_eq!(summary["results"]["checkpoint_step"], steps);
+    assert!(steps >= 1);
+    // the checkpoint is valid: two more steps from it on one rank
+    let more = write_case(
+        &dir,
+        "more.toml",
+        &case_text("hydrostatic.toml", steps + 2, 1_000_000),
+    );
+    ok(run(
+        1,
+        &more,
+        &dir.join("more"),
+        Some(&out.join("checkpoint.bin")),
+        &[],
+    ));
+    let resumed = read_summary(&dir.join("more"));
+    assert_eq!(resumed["steps"], steps + 2);
+    assert_eq!(resumed["results"]["restart_step"], steps);
+    eprintln!(
+        "SIGTERM after step {steps}: checkpoint restarted to step {}",
+        steps + 2
+    );
+}
