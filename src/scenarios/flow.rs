@@ -192,24 +192,25 @@ pub fn run(
     controls: &mut RunControls,
 ) -> Result<(FlowResult, ProjectionStep), FlowFailure> {
     let mut domain = MpiDomain::new(comm);
-    let restart = controls.restart.take();
-    let (mut particles, mut state) = match &restart {
+    // From a checkpoint: where it came from and the rank count that wrote it.
+    let (restart, mut particles, mut state) = match controls.restart.take() {
         None => {
             let initial = phases
                 .time("setup", || build_initial(case))
                 .map_err(FlowFailure::Input)?;
-            (initial.particles, FlowState::default())
+            (None, initial.particles, FlowState::default())
         }
-        Some((_, checkpoint)) => {
-            let mut state = checkpoint.state.clone();
-            (std::mem::take(&mut state.particles), state)
+        Some((path, checkpoint)) => {
+            let mut state = checkpoint.state;
+            let particles = std::mem::take(&mut state.particles);
+            (Some((path, checkpoint.ranks)), particles, state)
         }
     };
     // Every rank built (or read) the same particles; each keeps its slab: a restart on the
     // rank count of the checkpoint keeps its cuts. The imbalanced start is a hook for the
     // balancing test only.
-    let same_layout = restart.as_ref().is_some_and(|(_, c)| {
-        c.ranks == comm.size() as usize && state.slab_cuts.len() + 1 == c.ranks
+    let same_layout = restart.as_ref().is_some_and(|&(_, ranks)| {
+        ranks == comm.size() as usize && state.slab_cuts.len() + 1 == ranks
     });
     let start = if std::env::var_os(START_ON_RANK_ZERO).is_some() {
         Start::AllOnFirstRank
