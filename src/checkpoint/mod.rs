@@ -79,8 +79,9 @@ impl std::fmt::Display for BuildIdentity {
 }
 
 /// The case a checkpoint belongs to: name, file and the fingerprint of its canonical form
-/// (the parsed case as JSON with sorted keys, defaults filled in, without `time.end` and
-/// `[output]`: a restart may run further and write other outputs, nothing else may differ).
+/// (the parsed case as JSON with sorted keys, defaults filled in, without `time.end`,
+/// `[output]` and `case.description`: a restart may run further and write other outputs,
+/// nothing else may differ).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct CaseIdentity {
     pub name: String,
@@ -93,6 +94,9 @@ impl CaseIdentity {
         let mut value = serde_json::to_value(case).expect("a case serialises");
         if let Some(object) = value.as_object_mut() {
             object.remove("output");
+            if let Some(header) = object.get_mut("case").and_then(|c| c.as_object_mut()) {
+                header.remove("description");
+            }
             if let Some(time) = object.get_mut("time").and_then(|t| t.as_object_mut()) {
                 time.remove("end");
             }
@@ -199,7 +203,7 @@ pub fn read(path: &Path, case: &CaseIdentity) -> Result<Checkpoint, String> {
     if written_for.fingerprint != case.fingerprint {
         return Err(format!(
             "{name}: the checkpoint belongs to {written_for}, not to {case} \
-             (only time.end and [output] may change on a restart)"
+             (only time.end, [output] and the description may change on a restart)"
         ));
     }
     let ranks = d.usize().map_err(bad)?;

@@ -65,7 +65,7 @@ struct RunArgs {
     #[arg(long)]
     quiet: bool,
     /// Continue a tank or jet run from this checkpoint (DIR/checkpoint.bin of an earlier
-    /// run of the same case; only time.end and [output] may differ).
+    /// run of the same case; only time.end, [output] and the description may differ).
     #[arg(long, value_name = "CHECKPOINT")]
     restart: Option<PathBuf>,
 }
