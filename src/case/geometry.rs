@@ -12,6 +12,9 @@ pub enum Geometry {
     Tank(TankGeometry),
     /// A vertical jet falling onto a horizontal plate (§4.3, §4.4).
     Jet(JetGeometry),
+    /// The classic dam break: a water column of width a and height 2a collapsing in a tank
+    /// (Martin & Moyce 1952; Koshizuka & Oka 1996). Built as a [`TankGeometry`].
+    DamBreak(DamBreakGeometry),
     /// The unit-square diffusion test of §4.5.
     UnitSquare(UnitSquareGeometry),
     /// A 5-point finite-difference Poisson problem with a manufactured solution.
@@ -71,6 +74,63 @@ impl TankGeometry {
     /// The water column's width: `water_column_width`, or `length` when not given.
     pub fn water_column_width(&self) -> f64 {
         self.water_column_width.unwrap_or(self.length)
+    }
+}
+
+/// The dam break of Martin & Moyce (1952) and Koshizuka & Oka (1996): the water column
+/// `[0, column_width] x [0, column_height]` against the left wall of a tank whose inner box
+/// is `[0, tank_length] x [0, tank_height]`, released at t = 0. Martin & Moyce's n^2 = 2 is
+/// `column_height = 2 column_width`; Koshizuka & Oka: a = 0.146 m, tank 4a long.
+///
+/// The particles are those of the tank ([`DamBreakGeometry::tank`]): the same lattice,
+/// walls and dummies. What makes it a dam break beyond that is the measurement
+/// (`src/scenarios/dambreak_front.rs`): the surge front and the column height against time,
+/// non-dimensional with a.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DamBreakGeometry {
+    /// Width a of the water column (m). Required. Koshizuka & Oka: 0.146; Martin & Moyce:
+    /// 2.25 in = 0.05715 and 4.5 in.
+    pub column_width: f64,
+    /// Height of the water column (m). Default: 2 `column_width` (Martin & Moyce's n^2 = 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub column_height: Option<f64>,
+    /// Inner length of the tank (m); must be > `column_width`. Required. Koshizuka & Oka:
+    /// 4a = 0.584.
+    pub tank_length: f64,
+    /// Inner height of the side walls (m); must be >= the column height. Default: the
+    /// column height.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tank_height: Option<f64>,
+    /// Layers of wall particles (PPE unknowns). Default: 1.
+    #[serde(default = "default_wall_layers")]
+    pub wall_layers: u32,
+    /// Layers of dummy particles behind the wall layers. Default: 2.
+    #[serde(default = "default_dummy_layers")]
+    pub dummy_layers: u32,
+}
+
+impl DamBreakGeometry {
+    /// The column height: `column_height`, or 2 `column_width`.
+    pub fn column_height(&self) -> f64 {
+        self.column_height.unwrap_or(2.0 * self.column_width)
+    }
+
+    /// The tank height: `tank_height`, or the column height.
+    pub fn tank_height(&self) -> f64 {
+        self.tank_height.unwrap_or_else(|| self.column_height())
+    }
+
+    /// The same problem as a tank with a narrow water column.
+    pub fn tank(&self) -> TankGeometry {
+        TankGeometry {
+            length: self.tank_length,
+            water_depth: self.column_height(),
+            height: self.tank_height(),
+            water_column_width: Some(self.column_width),
+            wall_layers: self.wall_layers,
+            dummy_layers: self.dummy_layers,
+        }
     }
 }
 
@@ -171,6 +231,7 @@ impl Geometry {
         match self {
             Geometry::Tank(_) => "tank",
             Geometry::Jet(_) => "jet",
+            Geometry::DamBreak(_) => "dam-break",
             Geometry::UnitSquare(_) => "unit-square",
             Geometry::GridPoisson(_) => "grid-poisson",
         }
@@ -183,13 +244,25 @@ impl Geometry {
 
     /// Whether the problem is a free-surface flow (tank, jet) rather than a scalar field.
     pub fn is_flow(&self) -> bool {
-        matches!(self, Geometry::Tank(_) | Geometry::Jet(_))
+        matches!(
+            self,
+            Geometry::Tank(_) | Geometry::Jet(_) | Geometry::DamBreak(_)
+        )
+    }
+
+    /// The tank of a tank or dam-break geometry (walls on three sides, open above).
+    pub fn as_tank(&self) -> Option<TankGeometry> {
+        match self {
+            Geometry::Tank(tank) => Some(tank.clone()),
+            Geometry::DamBreak(dam) => Some(dam.tank()),
+            _ => None,
+        }
     }
 
     /// Top-level sections of the case file this geometry does not use (and rejects).
     pub fn unused_sections(&self) -> &'static [&'static str] {
         match self {
-            Geometry::Tank(_) | Geometry::Jet(_) => &[],
+            Geometry::Tank(_) | Geometry::Jet(_) | Geometry::DamBreak(_) => &[],
             Geometry::UnitSquare(_) => &["physics"],
             Geometry::GridPoisson(_) => &["physics", "particles", "scheme", "time", "initial"],
         }
@@ -202,6 +275,10 @@ impl Geometry {
             Geometry::Tank(tank) => BoundingBox {
                 min: [0.0, 0.0],
                 max: [tank.length, tank.height],
+            },
+            Geometry::DamBreak(dam) => BoundingBox {
+                min: [0.0, 0.0],
+                max: [dam.tank_length, dam.tank_height()],
             },
             Geometry::Jet(jet) => BoundingBox {
                 min: [-0.5 * jet.plate_length, 0.0],

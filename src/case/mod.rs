@@ -40,8 +40,8 @@ mod tests_examples;
 
 pub use error::{CaseError, CaseErrorKind, CaseIssue, Location};
 pub use geometry::{
-    BoundingBox, Geometry, GridPoissonGeometry, JetGeometry, ManufacturedSolution, TankGeometry,
-    UnitSquareGeometry,
+    BoundingBox, DamBreakGeometry, Geometry, GridPoissonGeometry, JetGeometry,
+    ManufacturedSolution, TankGeometry, UnitSquareGeometry,
 };
 pub use physics::{
     ConstantGravity, ExponentialGravity, Gravity, Physics, SinusoidalGravity, EARTH_GRAVITY,
@@ -80,7 +80,7 @@ impl Case {
         match &self.geometry {
             Geometry::GridPoisson(grid) => Some(grid.spacing()),
             Geometry::UnitSquare(square) => Some(self.particles.d0.unwrap_or(square.spacing())),
-            Geometry::Tank(_) | Geometry::Jet(_) => self.particles.d0,
+            Geometry::Tank(_) | Geometry::Jet(_) | Geometry::DamBreak(_) => self.particles.d0,
         }
     }
 

@@ -100,6 +100,15 @@ impl Case {
                 tank.wall_layers,
                 tank.dummy_layers
             ),
+            Geometry::DamBreak(dam) => format!(
+                "dam break: water column a = {} m x {} m in a tank {} m x {} m, {} wall + {} dummy layers",
+                dam.column_width,
+                dam.column_height(),
+                dam.tank_length,
+                dam.tank_height(),
+                dam.wall_layers,
+                dam.dummy_layers
+            ),
             Geometry::Jet(jet) => format!(
                 "jet W = {} m at U = {} m/s onto a {} m plate at D = {} m, {} inflow layers, {} wall + {} dummy layers",
                 jet.jet_width,

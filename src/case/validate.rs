@@ -4,7 +4,7 @@ use std::collections::HashMap;
 use std::f64::consts::PI;
 
 use super::error::Num;
-use super::geometry::{Geometry, JetGeometry, TankGeometry, UnitSquareGeometry};
+use super::geometry::{DamBreakGeometry, Geometry, JetGeometry, TankGeometry, UnitSquareGeometry};
 use super::physics::Gravity;
 use super::schema::{Case, ProbeQuantity};
 
@@ -135,7 +135,7 @@ fn check_particles(check: &mut Checker, case: &Case) {
         );
     }
     match &case.geometry {
-        Geometry::Tank(_) | Geometry::Jet(_) if particles.d0.is_none() => {
+        Geometry::Tank(_) | Geometry::Jet(_) | Geometry::DamBreak(_) if particles.d0.is_none() => {
             let kind = case.geometry.kind_name();
             check.fail(
                 "particles.d0",
@@ -187,6 +187,7 @@ fn check_geometry(check: &mut Checker, case: &Case) {
     match &case.geometry {
         Geometry::Tank(tank) => check_tank(check, tank, d0, re_over_d0),
         Geometry::Jet(jet) => check_jet(check, jet, d0, re_over_d0),
+        Geometry::DamBreak(dam) => check_dam_break(check, dam, d0, re_over_d0),
         Geometry::UnitSquare(square) => check_unit_square(check, square),
         Geometry::GridPoisson(grid) => {
             if grid.cells < 2 {
@@ -229,6 +230,42 @@ fn check_tank(check: &mut Checker, tank: &TankGeometry, d0: f64, re_over_d0: f64
         check.multiple_of_spacing("geometry.water_column_width", width, d0);
     }
     check_layers(check, tank.wall_layers, tank.dummy_layers, re_over_d0);
+}
+
+fn check_dam_break(check: &mut Checker, dam: &DamBreakGeometry, d0: f64, re_over_d0: f64) {
+    check.positive("geometry.column_width", dam.column_width);
+    check.positive("geometry.tank_length", dam.tank_length);
+    if let Some(height) = dam.column_height {
+        check.positive("geometry.column_height", height);
+    }
+    if let Some(height) = dam.tank_height {
+        check.positive("geometry.tank_height", height);
+    }
+    if dam.tank_length <= dam.column_width {
+        check.fail(
+            "geometry.tank_length",
+            format!(
+                "must be > geometry.column_width = {} (the water needs room to break), got {}",
+                Num(dam.column_width),
+                Num(dam.tank_length)
+            ),
+        );
+    }
+    if dam.tank_height() < dam.column_height() {
+        check.fail(
+            "geometry.tank_height",
+            format!(
+                "must be >= the column height {}, got {}",
+                Num(dam.column_height()),
+                Num(dam.tank_height())
+            ),
+        );
+    }
+    check.multiple_of_spacing("geometry.column_width", dam.column_width, d0);
+    check.multiple_of_spacing("geometry.column_height", dam.column_height(), d0);
+    check.multiple_of_spacing("geometry.tank_length", dam.tank_length, d0);
+    check.multiple_of_spacing("geometry.tank_height", dam.tank_height(), d0);
+    check_layers(check, dam.wall_layers, dam.dummy_layers, re_over_d0);
 }
 
 fn check_jet(check: &mut Checker, jet: &JetGeometry, d0: f64, re_over_d0: f64) {

@@ -62,6 +62,13 @@ struct RunArgs {
     /// No progress lines; errors are still reported.
     #[arg(long)]
     quiet: bool,
+    /// Flow cases: stop after N steps even before `time.end` (summary.json's status then
+    /// reads `stopped-at-step-limit`). For benchmarks.
+    #[arg(long, value_name = "N")]
+    max_steps: Option<usize>,
+    /// Flow cases: time the last M steps (summary.json's `results.step_timing`).
+    #[arg(long, value_name = "M", default_value_t = crate::scenarios::flow_meter::DEFAULT_TIMED_STEPS)]
+    timed_steps: usize,
 }
 
 /// Why a run stopped early, and the exit code that says so.

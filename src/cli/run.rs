@@ -6,6 +6,7 @@ use crate::case::{Case, Geometry};
 use crate::output::progress::Progress;
 use crate::petsc::{Petsc, Solver};
 use crate::scenarios::flow::{self, FlowFailure};
+use crate::scenarios::flow_meter::RunLimits;
 use crate::scenarios::{diffusion, grid_poisson};
 use crate::summary::{IterationStats, SolverSummary, Summary};
 use crate::timing::PhaseTimes;
@@ -106,7 +107,7 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
     let mut phases = PhaseTimes::default();
     let outcome = run_scenario(world, &case, args, &out_dir, &mut phases)?;
     let summary = Summary {
-        status: "complete".to_string(),
+        status: outcome.status.to_string(),
         chlmps_version: env!("CARGO_PKG_VERSION").to_string(),
         case_name: case.case.name.clone(),
         case_file: args.case.display().to_string(),
@@ -138,6 +139,8 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
 
 /// What a scenario hands back for the summary.
 struct Outcome {
+    /// `complete`, or `stopped-at-step-limit` for a flow run that `--max-steps` ended early.
+    status: &'static str,
     scheme: String,
     steps: usize,
     simulated_time: f64,
@@ -179,6 +182,7 @@ fn run_scenario(
                 );
             }
             Ok(Outcome {
+                status: "complete",
                 scheme: "5-point finite differences".to_string(),
                 steps: 1,
                 simulated_time: 0.0,
@@ -221,6 +225,7 @@ fn run_scenario(
                 }
             }
             Ok(Outcome {
+                status: "complete",
                 scheme: format!(
                     "diffusion, {} Laplacian, backward Euler",
                     result.scheme.name()
@@ -231,7 +236,7 @@ fn run_scenario(
                 results: to_json(&result)?,
             })
         }
-        Geometry::Tank(_) | Geometry::Jet(_) => {
+        Geometry::Tank(_) | Geometry::Jet(_) | Geometry::DamBreak(_) => {
             let mut progress = Progress::new(show);
             let mut iterations = Vec::new();
             let (result, projection) = flow::run(
@@ -242,6 +247,10 @@ fn run_scenario(
                 phases,
                 &mut progress,
                 &mut iterations,
+                RunLimits {
+                    max_steps: args.max_steps,
+                    timed_steps: args.timed_steps,
+                },
             )
             .map_err(|failure| match failure {
                 FlowFailure::Input(message) => Failure::Input(message),
@@ -296,6 +305,11 @@ fn run_scenario(
                 }
             }
             Ok(Outcome {
+                status: if result.stopped_at_step_limit {
+                    "stopped-at-step-limit"
+                } else {
+                    "complete"
+                },
                 scheme: result.scheme.clone(),
                 steps: result.steps,
                 simulated_time: result.simulated_time,

@@ -10,6 +10,7 @@
 //!
 //! Layout of the result: all particles owned (no halo), global id = index, `0..n`.
 
+pub mod dambreak;
 pub mod disorder;
 pub mod jet;
 pub mod summary;
@@ -130,6 +131,7 @@ pub fn build_initial(case: &Case) -> Result<InitialParticles, String> {
     let mut initial = match &case.geometry {
         Geometry::Tank(tank) => tank::build(tank, d0)?,
         Geometry::Jet(jet) => jet::build(jet, d0)?,
+        Geometry::DamBreak(dam) => dambreak::build(dam, d0)?,
         Geometry::UnitSquare(_) | Geometry::GridPoisson(_) => {
             return Err(format!(
                 "geometry kind \"{kind}\" has no tank or jet particles (build_initial covers \"tank\" and \"jet\")"

@@ -36,7 +36,8 @@ impl TimeStepBound {
         let time = case.time.as_ref()?;
         let d0 = case.particles.d0?;
         let (u_ref, u_ref_formula, u_ref_inputs) = match &case.geometry {
-            Geometry::Tank(tank) => {
+            Geometry::Tank(_) | Geometry::DamBreak(_) => {
+                let tank = case.geometry.as_tank().expect("a tank or dam break");
                 let g_max = largest_gravity(&case.physics.gravity, time.end);
                 let u_ref = (2.0 * g_max * tank.water_depth).sqrt();
                 let inputs = format!(

@@ -12,11 +12,13 @@
 //! creates its rows and the outflow removes the fluid past the plate's ends
 //! ([`crate::boundary`]); the summary reports the particle count ([`ParticleLedger`]).
 
+use super::dambreak_front::{DamBreakFigures, DamBreakFront};
+use super::flow_meter::{peak_memory, PeakMemory, RunLimits, StepMeter, StepTiming};
 use super::flow_probes::{
     analytic_pressure, probe_statistics, write_probe_csv, ProbeSeries, ProbeStatistics,
 };
 use crate::boundary::{OpenBoundaries, ParticleLedger};
-use crate::case::{Case, Geometry, ProbeSampling};
+use crate::case::{Case, ProbeSampling};
 use crate::domain::{Domain, DomainReport, MpiDomain, Start};
 use crate::fluid::{FluidModel, ProjectionStep, StepFailure};
 use crate::geometry::build_initial;
@@ -65,6 +67,13 @@ pub struct FlowResult {
     pub open_boundaries: Option<ParticleLedger>,
     /// The decomposition: particles per rank, balancing, time in migration and halo.
     pub domain: DomainReport,
+    /// Whether `--max-steps` stopped the run before `time.end`.
+    pub stopped_at_step_limit: bool,
+    /// The last steps timed, and the peak memory ([`super::flow_meter`]).
+    pub step_timing: StepTiming,
+    pub peak_memory: PeakMemory,
+    /// Dam breaks: the front and column height against Martin & Moyce (1952).
+    pub dam_break: Option<DamBreakFigures>,
 }
 
 /// The first owned fluid particle that left through a wall, and the wall.
@@ -80,7 +89,7 @@ fn escaped(
             .through_plate(particles)
             .map(|i| (i, "the plate"));
     }
-    let Geometry::Tank(tank) = &case.geometry else {
+    let Some(tank) = case.geometry.as_tank() else {
         return None;
     };
     let margin = 0.5 * d0;
@@ -108,6 +117,7 @@ pub fn run(
     phases: &mut PhaseTimes,
     progress: &mut Progress,
     iterations: &mut Vec<i32>,
+    limits: RunLimits,
 ) -> Result<(FlowResult, ProjectionStep), FlowFailure> {
     let initial = phases
         .time("setup", || build_initial(case))
@@ -143,6 +153,8 @@ pub fn run(
         .as_ref()
         .expect("validated: flow cases have [time]");
     let mut series = ProbeSeries::new(case);
+    let mut front = DamBreakFront::for_case(case, d0, kernel.re);
+    let mut meter = StepMeter::new(limits.timed_steps);
     let (mut t, mut step, mut max_speed_run) = (0.0f64, 0usize, 0.0f64);
     let (mut corrective_fallbacks, mut gradient_fallbacks) = (0, 0);
     let (mut shifts_limited, mut max_shift) = (0, 0.0f64);
@@ -153,7 +165,13 @@ pub fn run(
         .and_then(|v| v.parse().ok())
         .filter(|&v: &f64| v > 0.0);
     let mut next_dump_time = 0.0;
+    let mut stopped_at_step_limit = false;
     while t < time.end * (1.0 - 1e-12) {
+        if limits.max_steps.is_some_and(|max| step >= max) {
+            stopped_at_step_limit = true;
+            break;
+        }
+        meter.begin(phases);
         let max_speed = domain.max(
             (0..particles.n_owned)
                 .map(|i| particles.velocity[i].norm())
@@ -256,6 +274,9 @@ pub fn run(
                     analytic.push(analytic_pressure(case, probe.position[1], t).unwrap_or(0.0));
                 }
             }
+            if let Some(front) = front.as_mut() {
+                phases.time("output", || front.record(comm, &particles, t));
+            }
         }
         if let Some(open) = open.as_mut() {
             let result = phases.time("open_boundaries", || {
@@ -268,6 +289,7 @@ pub fn run(
                 )));
             }
         }
+        meter.end();
     }
     if std::env::var_os(FINAL_STATE).is_some() {
         if let Some(all) = domain.gather_owned(&particles) {
@@ -278,11 +300,17 @@ pub fn run(
     if comm.rank() == 0 {
         write_probe_csv(&out_dir.join("probes.csv"), case, &series)
             .map_err(|e| FlowFailure::Io(format!("cannot write probes.csv: {e}")))?;
+        if let Some(front) = &front {
+            front
+                .write_csv(&out_dir.join("front.csv"))
+                .map_err(|e| FlowFailure::Io(format!("cannot write front.csv: {e}")))?;
+        }
     }
     let probes = probe_statistics(case, &series, t);
+    let total_particles = domain.sum(particles.n_owned as f64) as usize;
     let result = FlowResult {
         scheme,
-        particles: domain.sum(particles.n_owned as f64) as usize,
+        particles: total_particles,
         fluid_particles: domain.sum(
             particles
                 .owned()
@@ -300,6 +328,10 @@ pub fn run(
         all_inside: !domain.any(escaped(case, open.as_ref(), &particles, d0).is_some()),
         open_boundaries: open.as_ref().map(|o| o.ledger(&particles, &domain)),
         domain: domain.report(&particles),
+        stopped_at_step_limit,
+        step_timing: meter.report(phases, iterations),
+        peak_memory: peak_memory(&domain, total_particles),
+        dam_break: front.as_ref().map(DamBreakFront::figures),
     };
     Ok((result, projection))
 }
