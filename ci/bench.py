@@ -1,19 +1,35 @@
 #!/usr/bin/env python3
-"""Benchmarks of chlmps: medians of repeated runs of the release binary, on 1 and 2 ranks.
+"""Benchmarks of chlmps (issue 8): the dam break at four resolutions on 1 and 2 ranks, the
+grid-Poisson limit proxy of the same sizes, diffusion L/D = 100; PNG plots.
 
-- diffusion L/D = 100 (§4.5, ~10^4 particles) to steady state: the whole run's wall time;
-- the grid-Poisson proxy (5-point, BoomerAMG) at 10^4 and 2.5 10^5 unknowns: the solve phase;
-- a tank (§4.1, d0 = 10 mm, 918 particles) for a fixed 500 steps: wall time per step and the
-  share of each phase, particle-steps per second per core.
+Dam break (cases/dambreak.toml, d0 = a/N, N = 22, 71, 224, 707: about 10^3 ... 10^6 fluid
+particles): each run stops after `--max-steps` steps from t = 0 and times only the last
+`--timed-steps` (src/scenarios/flow_meter.rs): the steps before are a warm-up (the first
+BoomerAMG set-up, the start-up pressure transient, first-touch page faults). Per run: median
+wall time per step, particle-steps per second per core, peak memory (VmHWM summed over ranks)
+per particle, median KSP iterations, and the mean time per step of each phase.
 
-Writes bench/results.json and bench/results.md and replaces README.md's text between
-<!-- bench:summary --> and <!-- /bench:summary -->. The machine is shared and noisy: read
-medians and ratios from one run, not absolute figures across runs.
+Limit proxy: one BoomerAMG solve (CG, rtol 1e-8, through the same wrappers) of the 5-point
+grid Poisson problem (cases/poisson.toml) with as many unknowns as the dam break's PPE (fluid
++ wall particles: 2 N^2 + 10 N + 2), the `solve` phase (KSP set-up and solve) of that run:
+the floor a PPE solve of that size can reach here. Figures held against issue 8's targets,
+each reported met or not: the step at most 2x the proxy (at the largest size); the log-log
+slope of the step cost against particle count from 10^3 to 10^6 at most 1.1 (1 rank); at most
+2 KB of peak memory per particle (10^6, 1 rank); 2-rank speed-up at least 1.8 at 10^5.
 
-Usage: ci/bench.py [--repeats N]   (default 3)
+Also the dam break's front Z(T) against Martin & Moyce (1952) at d0 = a/20 and a/40
+(full runs to t = 0.3 s, 1 rank) for the README's plot.
+
+Writes bench/results.json, bench/results.md, bench/*.png, and replaces README.md's text
+between <!-- bench:summary --> and <!-- /bench:summary -->. The machine is shared: read the
+figures of one run together, not absolute times across runs.
+
+Usage: ci/bench.py [--repeats N] [--quick]   (repeats of the small runs, default 3;
+--quick: the three smaller sizes only, for trying the script out)
 """
 
 import json
+import math
 import os
 import platform
 import re
@@ -30,23 +46,29 @@ OUT = ROOT / "bench"
 README = ROOT / "README.md"
 ENV = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
 
+COLUMN_WIDTH = 0.146  # a, as cases/dambreak.toml
+# (N = a/d0, max steps, timed steps): the warm-up is max - timed steps.
+DAM_SIZES = [(22, 80, 50), (71, 40, 25), (224, 12, 8), (707, 5, 3)]
+SMALL_SIZE_LIMIT = 71  # sizes up to this are repeated (medians of --repeats runs)
+PHASES = ["neighbours", "pnd_and_surface", "explicit", "assembly", "solve",
+          "gradient_and_update", "halo_and_migration", "output"]
+TARGETS = {"step_over_proxy": 2.0, "slope": 1.1, "bytes_per_particle": 2048.0,
+           "speed_up_1e5": 1.8}
 
-def run_case(text, tag, ranks):
+
+def run_case(text, tag, ranks, extra=()):
     WORK.mkdir(parents=True, exist_ok=True)
     case = WORK / f"{tag}.toml"
     case.write_text(text)
     out = WORK / f"{tag}-n{ranks}"
     command = ["mpirun", "-n", str(ranks), "--bind-to", "none", str(BINARY), "run", str(case),
-               "--out", str(out), "--quiet"]
+               "--out", str(out), "--quiet", *extra]
+    started = time.time()
     result = subprocess.run(command, cwd=ROOT, env=ENV, capture_output=True, text=True)
     if result.returncode != 0:
         sys.exit(f"ci/bench: {' '.join(command)} exited {result.returncode}\n{result.stderr}")
-    return json.loads((out / "summary.json").read_text())
-
-
-def medians(text, tag, ranks, repeats, key):
-    values = [key(run_case(text, tag, ranks)) for _ in range(repeats)]
-    return statistics.median(values), values
+    print(f"  {tag} on {ranks}: {time.time() - started:.1f} s", flush=True)
+    return json.loads((out / "summary.json").read_text()), out
 
 
 def case_text(name, replacements=()):
@@ -58,48 +80,220 @@ def case_text(name, replacements=()):
     return text
 
 
+def dam_text(n):
+    return case_text("dambreak.toml", [("d0 = 0.0073 ", f"d0 = {COLUMN_WIDTH / n!r} ")])
+
+
+def ppe_unknowns(n):
+    """Fluid 2 N^2 plus the wall layer of the 4a x 3a tank: 4N + 2 + 2 * 3N."""
+    return 2 * n * n + 10 * n + 2
+
+
+def bench_dam_break(repeats, sizes):
+    rows = []
+    for n, max_steps, timed in sizes:
+        for ranks in (1, 2):
+            runs = repeats if n <= SMALL_SIZE_LIMIT else 1
+            summaries = [run_case(dam_text(n), f"dambreak-N{n}", ranks,
+                                  ["--max-steps", str(max_steps), "--timed-steps", str(timed)])[0]
+                         for _ in range(runs)]
+            for s in summaries:
+                if s["status"] != "stopped-at-step-limit" or s["steps"] != max_steps:
+                    sys.exit(f"ci/bench: dam break N = {n}: {s['status']} after {s['steps']} steps")
+            per_step = [s["results"]["step_timing"]["median_step_wall_time"] for s in summaries]
+            chosen = summaries[per_step.index(sorted(per_step)[(len(per_step) - 1) // 2])]
+            r = chosen["results"]
+            timing = r["step_timing"]
+            step = timing["median_step_wall_time"]
+            rows.append({
+                "N": n, "ranks": ranks, "particles": r["particles"],
+                "fluid_particles": r["fluid_particles"], "ppe_unknowns": ppe_unknowns(n),
+                "steps": chosen["steps"], "timed_steps": timing["timed_steps"],
+                "warm_up_steps": timing["warm_up_steps"],
+                "median_step_s": step, "runs_median_step_s": per_step,
+                "particle_steps_per_s_per_core": r["particles"] / step / ranks,
+                "peak_memory_bytes": r["peak_memory"]["total_bytes"],
+                "bytes_per_particle": r["peak_memory"]["bytes_per_particle"],
+                "ksp_iterations_median": timing["ksp_iterations_median"],
+                "phases_per_step_s": timing["phases_per_step"],
+                "wall_time_total_s": chosen["wall_time_total"],
+            })
+    return rows
+
+
+def bench_proxy(sizes):
+    rows = []
+    for n, _, _ in sizes:
+        unknowns = ppe_unknowns(n)
+        cells = round(math.sqrt(unknowns)) + 1
+        text = case_text("poisson.toml", [("cells = 64", f"cells = {cells}")])
+        for ranks in (1, 2):
+            summary, _ = run_case(text, f"proxy-N{n}", ranks)
+            rows.append({"N": n, "ranks": ranks, "cells": cells, "unknowns": (cells - 1) ** 2,
+                         "solve_s": summary["wall_time_phases"]["solve"],
+                         "iterations": summary["solver"]["iterations"]["max"]})
+    return rows
+
+
+def bench_diffusion(repeats):
+    text = case_text("diffusion-L100.toml")
+    result = {}
+    for ranks in (1, 2):
+        values = [run_case(text, "diffusion-L100", ranks)[0]["wall_time_total"]
+                  for _ in range(repeats)]
+        result[f"ranks_{ranks}"] = {"median_s": statistics.median(values), "runs_s": values}
+    return result
+
+
+def front_runs():
+    """Full dam-break runs for the Z(T) plot: (N, rows of front.csv, summary figures)."""
+    runs = []
+    for n in (20, 40):
+        summary, out = run_case(dam_text(n), f"dambreak-front-N{n}", 1)
+        lines = (out / "front.csv").read_text().splitlines()
+        header = lines[0].split(",")
+        rows = [dict(zip(header, map(float, line.split(",")))) for line in lines[1:]]
+        runs.append({"N": n, "series": [(r["T"], r["Z"], r["tau"], r["H"]) for r in rows],
+                     "martin_moyce": summary["results"]["dam_break"]["martin_moyce"],
+                     "steps": summary["steps"], "wall_time_total_s": summary["wall_time_total"]})
+    return runs
+
+
+def slope(points):
+    """Least-squares slope of log(y) against log(x)."""
+    xs = [math.log(x) for x, _ in points]
+    ys = [math.log(y) for _, y in points]
+    mx, my = statistics.mean(xs), statistics.mean(ys)
+    return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sum((x - mx) ** 2 for x in xs)
+
+
+def figures(dam, proxy):
+    def row(n, ranks, rows=dam):
+        return next(r for r in rows if r["N"] == n and r["ranks"] == ranks)
+
+    sizes = sorted({r["N"] for r in dam})
+    largest = sizes[-1]
+    out = {}
+    step, floor = row(largest, 1)["median_step_s"], row(largest, 1, proxy)["solve_s"]
+    out["step_over_proxy"] = {
+        "value": step / floor, "target": TARGETS["step_over_proxy"],
+        "at": f"N = {largest}, 1 rank", "met": step / floor <= TARGETS["step_over_proxy"],
+        "per_size": {f"N{n}_ranks{k}": row(n, k)["median_step_s"] / row(n, k, proxy)["solve_s"]
+                     for n in sizes for k in (1, 2)}}
+    for ranks in (1, 2):
+        s = slope([(row(n, ranks)["particles"], row(n, ranks)["median_step_s"]) for n in sizes])
+        out[f"slope_ranks_{ranks}"] = {"value": s, "target": TARGETS["slope"],
+                                       "met": s <= TARGETS["slope"]}
+    per_particle = row(largest, 1)["bytes_per_particle"]
+    big, small = row(largest, 1), row(sizes[-2], 1)
+    marginal = ((big["peak_memory_bytes"] - small["peak_memory_bytes"])
+                / (big["particles"] - small["particles"]))
+    out["memory"] = {"bytes_per_particle": per_particle, "marginal_bytes_per_particle": marginal,
+                     "target": TARGETS["bytes_per_particle"], "at": f"N = {largest}, 1 rank",
+                     "met": per_particle <= TARGETS["bytes_per_particle"]}
+    n5 = min(sizes, key=lambda n: abs(math.log10(row(n, 1)["particles"]) - 5))
+    speed_up = row(n5, 1)["median_step_s"] / row(n5, 2)["median_step_s"]
+    out["speed_up_1e5"] = {"value": speed_up, "target": TARGETS["speed_up_1e5"],
+                           "at": f"N = {n5}, {row(n5, 1)['particles']} particles",
+                           "met": speed_up >= TARGETS["speed_up_1e5"]}
+    return out
+
+
+def plots(results):
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("ci/bench: no matplotlib, no plots", file=sys.stderr)
+        return []
+    dam, proxy = results["dam_break"], results["proxy"]
+    made = []
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    for ranks, style in ((1, "o-"), (2, "s-")):
+        rows = [r for r in dam if r["ranks"] == ranks]
+        ax.loglog([r["particles"] for r in rows], [r["median_step_s"] for r in rows], style,
+                  label=f"dam break step, {ranks} rank{'s' if ranks > 1 else ''}")
+        prows = [p for p in proxy if p["ranks"] == ranks]
+        ax.loglog([r["particles"] for r in rows], [p["solve_s"] for p in prows],
+                  style.replace("-", "--"), alpha=0.6,
+                  label=f"grid-Poisson proxy, {ranks} rank{'s' if ranks > 1 else ''}")
+    xs = [r["particles"] for r in dam if r["ranks"] == 1]
+    ys = [r["median_step_s"] for r in dam if r["ranks"] == 1]
+    ax.loglog(xs, [ys[0] * x / xs[0] for x in xs], ":", color="grey", label="slope 1")
+    ax.set_xlabel("particles")
+    ax.set_ylabel("wall time per step (s)")
+    ax.set_title(f"chlmps dam break, {results['date']}")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(OUT / "step_cost.png", dpi=110)
+    plt.close(fig)
+    made.append("step_cost.png")
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    rows = [r for r in dam if r["ranks"] == 1]
+    bottom = [0.0] * len(rows)
+    labels = [f"{r['particles']:.1e}" for r in rows]
+    for phase in PHASES:
+        values = [1e6 * r["phases_per_step_s"].get(phase, 0.0) / r["particles"] for r in rows]
+        ax.bar(labels, values, bottom=bottom, label=phase)
+        bottom = [b + v for b, v in zip(bottom, values)]
+    ax.set_xlabel("particles (1 rank)")
+    ax.set_ylabel("microseconds per particle-step")
+    ax.set_title("phase breakdown per step")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(OUT / "phases.png", dpi=110)
+    plt.close(fig)
+    made.append("phases.png")
+
+    fig, (left, right) = plt.subplots(1, 2, figsize=(9.6, 4.0))
+    for run in results["front_runs"]:
+        series = run["series"]
+        label = f"chlmps, d0 = a/{run['N']}"
+        left.plot([s[0] for s in series], [s[1] for s in series], label=label)
+        right.plot([s[2] for s in series], [s[3] for s in series], label=label)
+    mm = results["front_runs"][0]["martin_moyce"]
+    left.plot([p["t_nondim"] for p in mm], [p["z_experiment"] for p in mm], "ko",
+              label="Martin & Moyce 1952, n² = 2")
+    left.set_xlabel("T = t sqrt(2g/a)")
+    left.set_ylabel("Z = front / a")
+    left.grid(alpha=0.3)
+    left.legend(fontsize=8)
+    right.set_xlabel("tau = t sqrt(g/a)")
+    right.set_ylabel("H = column height / 2a")
+    right.grid(alpha=0.3)
+    right.legend(fontsize=8)
+    fig.suptitle("dam break, column a x 2a, tank 4a")
+    fig.tight_layout()
+    fig.savefig(OUT / "dambreak_front.png", dpi=110)
+    plt.close(fig)
+    made.append("dambreak_front.png")
+    return made
+
+
 def main():
     repeats = 3
     if "--repeats" in sys.argv:
         repeats = int(sys.argv[sys.argv.index("--repeats") + 1])
-    results = {"date": time.strftime("%Y-%m-%d"), "machine": machine(), "repeats": repeats}
-
-    diffusion = case_text("diffusion-L100.toml")
-    results["diffusion_L100"] = {}
-    for ranks in (1, 2):
-        median, values = medians(diffusion, "diffusion-L100", ranks, repeats,
-                                 lambda s: s["wall_time_total"])
-        results["diffusion_L100"][f"ranks_{ranks}"] = {"median_s": median, "runs_s": values}
-
-    results["grid_poisson"] = {}
-    for cells in (101, 501):
-        text = case_text("poisson.toml", [("cells = 64", f"cells = {cells}")])
-        for ranks in (1, 2):
-            median, values = medians(text, f"poisson-{cells}", ranks, repeats,
-                                     lambda s: s["wall_time_phases"]["solve"])
-            results["grid_poisson"][f"unknowns_{(cells - 1) ** 2}_ranks_{ranks}"] = {
-                "median_solve_s": median, "runs_s": values}
-
-    steps = 500
-    tank = case_text("sinusoidal.toml", [("end = 0.4 ", f"end = {steps * 2e-5:.6g} ")])
-    results["tank"] = {"steps": steps}
-    for ranks in (1, 2):
-        summaries = [run_case(tank, "tank-500", ranks) for _ in range(repeats)]
-        per_step = [s["wall_time_total"] / s["steps"] for s in summaries]
-        best = summaries[per_step.index(statistics.median(per_step))]
-        phases = best["wall_time_phases"]
-        total = sum(phases.values())
-        particles = best["results"]["particles"]
-        results["tank"][f"ranks_{ranks}"] = {
-            "median_ms_per_step": 1e3 * statistics.median(per_step),
-            "particle_steps_per_second_per_core":
-                particles / statistics.median(per_step) / ranks,
-            "particles": particles,
-            "ksp_iterations_median": best["solver"]["iterations"]["median"],
-            "phase_share": {k: v / total for k, v in sorted(phases.items())},
-        }
+    sizes = DAM_SIZES[:3] if "--quick" in sys.argv else DAM_SIZES
+    started = time.time()
+    results = {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+               "machine": machine(), "repeats_small_runs": repeats}
+    print("dam break", flush=True)
+    results["dam_break"] = bench_dam_break(repeats, sizes)
+    print("grid-Poisson proxy", flush=True)
+    results["proxy"] = bench_proxy(sizes)
+    print("diffusion", flush=True)
+    results["diffusion_L100"] = bench_diffusion(repeats)
+    print("dam-break fronts", flush=True)
+    results["front_runs"] = front_runs()
+    results["figures"] = figures(results["dam_break"], results["proxy"])
+    results["bench_wall_time_s"] = time.time() - started
 
     OUT.mkdir(exist_ok=True)
+    results["plots"] = plots(results)
     (OUT / "results.json").write_text(json.dumps(results, indent=2) + "\n")
     markdown = to_markdown(results)
     (OUT / "results.md").write_text(markdown + "\n")
@@ -111,36 +305,71 @@ def main():
 
 
 def machine():
-    cores = os.cpu_count()
-    return f"{platform.machine()}, {cores} cores, {platform.system()} {platform.release()}"
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}"
+
+
+def met(flag):
+    return "**met**" if flag else "**not met**"
 
 
 def to_markdown(r):
-    d = r["diffusion_L100"]
+    f = r["figures"]
     lines = [
-        f"Measured {r['date']} on {r['machine']} (shared, noisy: medians of {r['repeats']} runs).",
+        f"Measured {r['date']} on {r['machine']} (shared with other jobs: read the figures of"
+        f" one run together). Whole bench: {r['bench_wall_time_s'] / 60:.1f} min.",
         "",
-        "| benchmark | 1 rank | 2 ranks | speed-up |",
-        "|---|---:|---:|---:|",
+        "Dam break (cases/dambreak.toml, d0 = a/N), a fixed number of steps from t = 0, the"
+        " last ones timed (warm-up left out); median wall time per step:",
+        "",
+        "| N | particles | ranks | steps timed (warm-up) | ms / step | particle-steps / s / core"
+        " | KSP its | peak memory | bytes / particle | proxy solve ms | step / proxy |",
+        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
+    proxy = {(p["N"], p["ranks"]): p for p in r["proxy"]}
+    for row in r["dam_break"]:
+        p = proxy[(row["N"], row["ranks"])]
+        lines.append(
+            f"| {row['N']} | {row['particles']} | {row['ranks']} | {row['timed_steps']}"
+            f" ({row['warm_up_steps']}) | {1e3 * row['median_step_s']:.1f}"
+            f" | {row['particle_steps_per_s_per_core']:.3g} | {row['ksp_iterations_median']:g}"
+            f" | {row['peak_memory_bytes'] / 2**20:.0f} MiB | {row['bytes_per_particle']:.0f}"
+            f" | {1e3 * p['solve_s']:.1f} | {row['median_step_s'] / p['solve_s']:.1f} |")
+    lines += ["", "Targets (issue 8):", "",
+              "| figure | measured | target | |", "|---|---:|---:|---|"]
+    s = f["step_over_proxy"]
+    lines.append(f"| step / grid-Poisson proxy ({s['at']}) | {s['value']:.1f} | <= {s['target']:g}"
+                 f" | {met(s['met'])} |")
+    for ranks in (1, 2):
+        s = f[f"slope_ranks_{ranks}"]
+        lines.append(f"| log-log slope of step cost vs particles, {ranks} rank"
+                     f"{'s' if ranks > 1 else ''} | {s['value']:.2f} | <= {s['target']:g}"
+                     f" | {met(s['met'])} |")
+    m = f["memory"]
+    lines.append(f"| peak memory per particle ({m['at']}; marginal {m['marginal_bytes_per_particle']:.0f} B)"
+                 f" | {m['bytes_per_particle']:.0f} B | <= {m['target']:.0f} B | {met(m['met'])} |")
+    s = f["speed_up_1e5"]
+    lines.append(f"| 2-rank speed-up ({s['at']}) | {s['value']:.2f} | >= {s['target']:g}"
+                 f" | {met(s['met'])} |")
+    lines += ["", "Phases, mean ms per timed step (1 rank; `solve` is KSP set-up and solve"
+              " together):", "",
+              "| N | " + " | ".join(PHASES) + " |", "|---:|" + "---:|" * len(PHASES)]
+    for row in (x for x in r["dam_break"] if x["ranks"] == 1):
+        cells = [f"{1e3 * row['phases_per_step_s'].get(p, 0.0):.2f}" for p in PHASES]
+        lines.append(f"| {row['N']} | " + " | ".join(cells) + " |")
+    d = r["diffusion_L100"]
     one, two = d["ranks_1"]["median_s"], d["ranks_2"]["median_s"]
-    lines.append(f"| diffusion L/D = 100 to steady state (whole run) | {one:.2f} s | {two:.2f} s | {one / two:.2f} |")
-    for key in sorted({k.rsplit("_ranks_", 1)[0] for k in r["grid_poisson"]}):
-        g1 = r["grid_poisson"][f"{key}_ranks_1"]["median_solve_s"]
-        g2 = r["grid_poisson"][f"{key}_ranks_2"]["median_solve_s"]
-        n = key.split("_")[1]
-        lines.append(f"| grid-Poisson proxy, {n} unknowns (solve) | {g1 * 1e3:.1f} ms | {g2 * 1e3:.1f} ms | {g1 / g2:.2f} |")
-    t1, t2 = r["tank"]["ranks_1"], r["tank"]["ranks_2"]
-    lines.append(
-        f"| tank §4.1, d0 = 10 mm, {t1['particles']} particles, per step | {t1['median_ms_per_step']:.2f} ms"
-        f" | {t2['median_ms_per_step']:.2f} ms | {t1['median_ms_per_step'] / t2['median_ms_per_step']:.2f} |")
-    lines.append(
-        f"| tank: particle-steps per second per core | {t1['particle_steps_per_second_per_core']:.0f}"
-        f" | {t2['particle_steps_per_second_per_core']:.0f} | |")
-    lines += ["", "Tank step, share of each phase (1 rank):", "",
-              "| phase | share |", "|---|---:|"]
-    for phase, share in sorted(t1["phase_share"].items(), key=lambda kv: -kv[1]):
-        lines.append(f"| {phase} | {100 * share:.1f} % |")
+    lines += ["", f"Diffusion L/D = 100 to steady state (whole run): {one:.2f} s on 1 rank,"
+              f" {two:.2f} s on 2 (speed-up {one / two:.2f})."]
+    if r.get("plots"):
+        lines += [""] + [f"![{p}](bench/{p})" for p in r["plots"] if p != "dambreak_front.png"]
     return "\n".join(lines)
 
 
