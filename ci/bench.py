@@ -10,7 +10,7 @@ wall time per step, particle-steps per second per core, peak memory (VmHWM summe
 per particle, median KSP iterations, and the mean time per step of each phase.
 
 Limit proxy: one BoomerAMG solve (CG, rtol 1e-8, through the same wrappers) of the 5-point
-grid Poisson problem (cases/poisson.toml) with as many unknowns as the dam break's PPE (fluid
+grid Poisson problem (cases/poisson.toml; medians of --repeats runs up to 10^5) with as many unknowns as the dam break's PPE (fluid
 + wall particles: 2 N^2 + 10 N + 2), the `solve` phase (KSP set-up and solve) of that run:
 the floor a PPE solve of that size can reach here. Figures held against issue 8's targets,
 each reported met or not: the step at most 2x the proxy (at the largest size); the log-log
@@ -121,17 +121,19 @@ def bench_dam_break(repeats, sizes):
     return rows
 
 
-def bench_proxy(sizes):
+def bench_proxy(repeats, sizes):
     rows = []
     for n, _, _ in sizes:
         unknowns = ppe_unknowns(n)
         cells = round(math.sqrt(unknowns)) + 1
         text = case_text("poisson.toml", [("cells = 64", f"cells = {cells}")])
+        runs = repeats if n <= 224 else 1
         for ranks in (1, 2):
-            summary, _ = run_case(text, f"proxy-N{n}", ranks)
+            summaries = [run_case(text, f"proxy-N{n}", ranks)[0] for _ in range(runs)]
+            solves = [s["wall_time_phases"]["solve"] for s in summaries]
             rows.append({"N": n, "ranks": ranks, "cells": cells, "unknowns": (cells - 1) ** 2,
-                         "solve_s": summary["wall_time_phases"]["solve"],
-                         "iterations": summary["solver"]["iterations"]["max"]})
+                         "solve_s": statistics.median(solves), "runs_solve_s": solves,
+                         "iterations": summaries[0]["solver"]["iterations"]["max"]})
     return rows
 
 
@@ -284,7 +286,7 @@ def main():
     print("dam break", flush=True)
     results["dam_break"] = bench_dam_break(repeats, sizes)
     print("grid-Poisson proxy", flush=True)
-    results["proxy"] = bench_proxy(sizes)
+    results["proxy"] = bench_proxy(repeats, sizes)
     print("diffusion", flush=True)
     results["diffusion_L100"] = bench_diffusion(repeats)
     print("dam-break fronts", flush=True)

@@ -59,7 +59,11 @@ mod tests {
 
     #[test]
     fn errors_name_the_dam_break_fields() {
-        let error = build(&column(0.1455, 0.584), 0.146 / 20.0).unwrap_err();
+        let dam = DamBreakGeometry {
+            column_height: Some(0.292),
+            ..column(0.1455, 0.584)
+        };
+        let error = build(&dam, 0.146 / 20.0).unwrap_err();
         assert!(error.contains("geometry.column_width"), "{error}");
     }
 
@@ -68,5 +72,25 @@ mod tests {
         let initial = build_initial(&load_case("dambreak.toml")).unwrap();
         let fluid = initial.kind_counts().fluid;
         assert!((800..=20_000).contains(&fluid), "fluid = {fluid}");
+    }
+
+    /// A bad dam-break field is refused with file, line, column and field.
+    #[test]
+    fn a_tank_shorter_than_the_column_is_refused_with_its_location() {
+        let text = "[case]\nname = \"d\"\n\n[geometry]\nkind = \"dam-break\"\n\
+                    column_width = 0.146\ntank_length = 0.1\n\n[particles]\nd0 = 0.0073\n\n\
+                    [time]\nend = 0.1\ndt_max = 1e-3\n";
+        let error = crate::case::Case::from_str(text, std::path::Path::new("cases/d.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("cases/d.toml:7:") && error.contains("geometry.tank_length: must be >"),
+            "{error}"
+        );
+        let text = text.replace("tank_length = 0.1", "tank_length = 0.584\nlid = true");
+        let error = crate::case::Case::from_str(&text, std::path::Path::new("cases/d.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(error.contains("lid"), "{error}");
     }
 }

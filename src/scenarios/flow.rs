@@ -89,9 +89,7 @@ fn escaped(
             .through_plate(particles)
             .map(|i| (i, "the plate"));
     }
-    let Some(tank) = case.geometry.as_tank() else {
-        return None;
-    };
+    let tank = case.geometry.as_tank()?;
     let margin = 0.5 * d0;
     (0..particles.n_owned)
         .find(|&i| {
@@ -108,7 +106,10 @@ pub const START_ON_RANK_ZERO: &str = "CHLMPS_START_ON_RANK_ZERO";
 /// by global id (the 1-vs-N-ranks comparison reads it).
 pub const FINAL_STATE: &str = "CHLMPS_FINAL_STATE";
 
-/// Runs a tank or jet case on `comm` and writes `probes.csv` into `out_dir` (rank 0).
+/// Runs a tank, dam-break or jet case on `comm` and writes `probes.csv` (and a dam break's
+/// `front.csv`) into `out_dir` (rank 0); `limits` may stop it after a number of steps.
+// The case, the communicator, where to write, what to record, and how far to go.
+#[allow(clippy::too_many_arguments)]
 pub fn run(
     comm: &SimpleCommunicator,
     case: &Case,
