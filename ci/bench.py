@@ -300,10 +300,29 @@ def main():
     markdown = to_markdown(results)
     (OUT / "results.md").write_text(markdown + "\n")
     text = README.read_text()
-    pattern = re.compile(r"(<!-- bench:summary -->\n).*?(<!-- /bench:summary -->)", re.S)
-    if pattern.search(text):
-        README.write_text(pattern.sub(lambda m: m.group(1) + markdown + "\n" + m.group(2), text))
+    for marker, content in (("bench:summary", markdown), ("bench:dambreak", dam_markdown(results))):
+        pattern = re.compile(rf"(<!-- {marker} -->\n).*?(<!-- /{marker} -->)", re.S)
+        text = pattern.sub(lambda m, c=content: m.group(1) + c + "\n" + m.group(2), text)
+    README.write_text(text)
     print(markdown)
+
+
+def dam_markdown(r):
+    """The README's dam-break table: Z against Martin & Moyce at each resolution."""
+    runs = r["front_runs"]
+    head = "| T = t sqrt(2g/a) | Martin & Moyce Z |" + "".join(
+        f" Z, d0 = a/{run['N']} |" for run in runs)
+    lines = [head, "|---:|---:|" + "---:|" * len(runs)]
+    for k, point in enumerate(runs[0]["martin_moyce"]):
+        cells = "".join(f" {run['martin_moyce'][k]['z_run']:.3f}"
+                        f" ({100 * run['martin_moyce'][k]['relative_error']:+.1f} %) |"
+                        for run in runs)
+        lines.append(f"| {point['t_nondim']:.3f} | {point['z_experiment']:.3f} |{cells}")
+    steps = ", ".join(f"a/{run['N']}: {run['steps']} steps in {run['wall_time_total_s']:.1f} s"
+                      for run in runs)
+    lines += ["", f"1 rank, t = 0.3 s ({steps}); {r['date']}, `ci/bench`.", "",
+              "![dam break front and column height](bench/dambreak_front.png)"]
+    return "\n".join(lines)
 
 
 def machine():
