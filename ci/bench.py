@@ -298,7 +298,7 @@ def main():
     results["plots"] = plots(results)
     (OUT / "results.json").write_text(json.dumps(results, indent=2) + "\n")
     markdown = to_markdown(results)
-    (OUT / "results.md").write_text(markdown + "\n")
+    (OUT / "results.md").write_text(to_markdown(results, images="") + "\n")
     text = README.read_text()
     for marker, content in (("bench:summary", markdown), ("bench:dambreak", dam_markdown(results))):
         pattern = re.compile(rf"(<!-- {marker} -->\n).*?(<!-- /{marker} -->)", re.S)
@@ -341,7 +341,7 @@ def met(flag):
     return "**met**" if flag else "**not met**"
 
 
-def to_markdown(r):
+def to_markdown(r, images="bench/"):
     f = r["figures"]
     lines = [
         f"Measured {r['date']} on {r['machine']} (shared with other jobs: read the figures of"
@@ -390,7 +390,7 @@ def to_markdown(r):
     lines += ["", f"Diffusion L/D = 100 to steady state (whole run): {one:.2f} s on 1 rank,"
               f" {two:.2f} s on 2 (speed-up {one / two:.2f})."]
     if r.get("plots"):
-        lines += [""] + [f"![{p}](bench/{p})" for p in r["plots"] if p != "dambreak_front.png"]
+        lines += [""] + [f"![{p}]({images}{p})" for p in r["plots"] if p != "dambreak_front.png"]
     return "\n".join(lines)
 
 
