@@ -7,6 +7,7 @@ use crate::checkpoint::{self, signals::StopRequest, CaseIdentity};
 use crate::output::progress::Progress;
 use crate::petsc::{Petsc, Solver};
 use crate::scenarios::flow::{self, FlowFailure, RunControls};
+use crate::scenarios::flow_meter::RunLimits;
 use crate::scenarios::{diffusion, grid_poisson};
 use crate::summary::{IterationStats, SolverSummary, Summary};
 use crate::timing::PhaseTimes;
@@ -111,7 +112,7 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
         status: if interrupted.is_some() {
             "interrupted"
         } else {
-            "complete"
+            outcome.status
         }
         .to_string(),
         chlmps_version: env!("CARGO_PKG_VERSION").to_string(),
@@ -148,6 +149,8 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
 
 /// What a scenario hands back for the summary.
 struct Outcome {
+    /// `complete`, or `stopped-at-step-limit` for a flow run that `--max-steps` ended early.
+    status: &'static str,
     scheme: String,
     steps: usize,
     simulated_time: f64,
@@ -197,6 +200,7 @@ fn run_scenario(
                 );
             }
             Ok(Outcome {
+                status: "complete",
                 scheme: "5-point finite differences".to_string(),
                 steps: 1,
                 simulated_time: 0.0,
@@ -246,6 +250,7 @@ fn run_scenario(
                 }
             }
             Ok(Outcome {
+                status: "complete",
                 scheme: format!(
                     "diffusion, {} Laplacian, backward Euler",
                     result.scheme.name()
@@ -257,7 +262,7 @@ fn run_scenario(
                 interrupted: None,
             })
         }
-        Geometry::Tank(_) | Geometry::Jet(_) => {
+        Geometry::Tank(_) | Geometry::Jet(_) | Geometry::DamBreak(_) => {
             let case_identity = CaseIdentity::of(case, &args.case);
             let restart = match &args.restart {
                 Some(path) => {
@@ -273,6 +278,10 @@ fn run_scenario(
                 case_identity,
                 restart,
                 stop,
+                limits: RunLimits {
+                    max_steps: args.max_steps,
+                    timed_steps: args.timed_steps,
+                },
             };
             let mut progress = Progress::new(show);
             let mut iterations = Vec::new();
@@ -340,6 +349,11 @@ fn run_scenario(
                 }
             }
             Ok(Outcome {
+                status: if result.stopped_at_step_limit {
+                    "stopped-at-step-limit"
+                } else {
+                    "complete"
+                },
                 scheme: result.scheme.clone(),
                 steps: result.steps,
                 simulated_time: result.simulated_time,

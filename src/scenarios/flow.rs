@@ -17,13 +17,17 @@
 //! ([`crate::output::vtk`]), checkpoints every `output.checkpoint_steps` steps or
 //! `output.checkpoint_minutes` minutes and at the end ([`crate::checkpoint`]). A SIGINT or
 //! SIGTERM on any rank stops every rank after the same step (a reduction each step), with a
-//! checkpoint. A run can start from a checkpoint instead of the initial state.
+//! checkpoint. A run can start from a checkpoint instead of the initial state (a restarted
+//! dam break's `front.csv` covers the restarted part of the run only: the front series is not
+//! in the checkpoint).
 
+use super::dambreak_front::{DamBreakFigures, DamBreakFront};
+use super::flow_meter::{peak_memory, PeakMemory, RunLimits, StepMeter, StepTiming};
 use super::flow_probes::{
     analytic_pressure, probe_statistics, write_probe_csv, ProbeSeries, ProbeStatistics,
 };
 use crate::boundary::{OpenBoundaries, ParticleLedger};
-use crate::case::{Case, Geometry, ProbeSampling};
+use crate::case::{Case, ProbeSampling};
 use crate::checkpoint::signals::StopRequest;
 use crate::checkpoint::{self, CaseIdentity, Checkpoint, FlowState, ProbeState};
 use crate::domain::{Domain, DomainReport, MpiDomain, Start};
@@ -86,14 +90,24 @@ pub struct FlowResult {
     pub checkpoint_step: Option<usize>,
     /// Snapshots written (PVD entries, restarts included).
     pub snapshots: usize,
+    /// Whether `--max-steps` stopped the run before `time.end`.
+    pub stopped_at_step_limit: bool,
+    /// The last steps timed, and the peak memory ([`super::flow_meter`]).
+    pub step_timing: StepTiming,
+    pub peak_memory: PeakMemory,
+    /// Dam breaks: the front and column height against Martin & Moyce (1952).
+    pub dam_break: Option<DamBreakFigures>,
 }
 
-/// How a flow run starts and stops: from a checkpoint or from t = 0, and the signal flag.
+/// How a flow run starts and stops: from a checkpoint or from t = 0, the signal flag, and a
+/// step limit.
 pub struct RunControls {
     pub case_identity: CaseIdentity,
     /// A checkpoint read (and checked against the case) on every rank.
     pub restart: Option<(String, Checkpoint)>,
     pub stop: StopRequest,
+    /// `--max-steps` and `--timed-steps` ([`super::flow_meter`]).
+    pub limits: RunLimits,
 }
 
 impl ProbeSeries {
@@ -159,9 +173,7 @@ fn escaped(
             .through_plate(particles)
             .map(|i| (i, "the plate"));
     }
-    let Geometry::Tank(tank) = &case.geometry else {
-        return None;
-    };
+    let tank = case.geometry.as_tank()?;
     let margin = 0.5 * d0;
     (0..particles.n_owned)
         .find(|&i| {
@@ -178,8 +190,9 @@ pub const START_ON_RANK_ZERO: &str = "CHLMPS_START_ON_RANK_ZERO";
 /// by global id (the 1-vs-N-ranks comparison reads it).
 pub const FINAL_STATE: &str = "CHLMPS_FINAL_STATE";
 
-/// Runs a tank or jet case on `comm` (from t = 0 or from `controls.restart`) and writes
-/// `probes.csv` into `out_dir` (rank 0).
+/// Runs a tank, dam-break or jet case on `comm` (from t = 0 or from `controls.restart`)
+/// and writes `probes.csv` (and a dam break's `front.csv`) into `out_dir` (rank 0);
+/// `controls.limits` may stop it after a number of steps.
 #[allow(clippy::too_many_arguments)]
 pub fn run(
     comm: &SimpleCommunicator,
@@ -259,6 +272,8 @@ pub fn run(
     }
     let restart_step = restart.as_ref().map(|_| state.step);
     progress.resume_from(state.t);
+    let mut front = DamBreakFront::for_case(case, d0, kernel.re);
+    let mut meter = StepMeter::new(controls.limits.timed_steps);
     // Diagnostics: CHLMPS_DUMP_INTERVAL=<seconds> dumps the particles every so often.
     let dump_interval: Option<f64> = std::env::var("CHLMPS_DUMP_INTERVAL")
         .ok()
@@ -269,7 +284,17 @@ pub fn run(
     let mut last_checkpoint: Option<(String, usize)> = None;
     let mut last_checkpoint_wall = Instant::now();
     let mut interrupted_by: Option<String> = None;
+    let mut stopped_at_step_limit = false;
     while state.t < time.end * (1.0 - 1e-12) {
+        if controls
+            .limits
+            .max_steps
+            .is_some_and(|max| state.step >= max)
+        {
+            stopped_at_step_limit = true;
+            break;
+        }
+        meter.begin(phases);
         let (t, step) = (state.t, state.step + 1);
         let max_speed = domain.max(
             (0..particles.n_owned)
@@ -374,6 +399,9 @@ pub fn run(
                     analytic.push(analytic_pressure(case, probe.position[1], t).unwrap_or(0.0));
                 }
             }
+            if let Some(front) = front.as_mut() {
+                phases.time("output", || front.record(comm, &particles, t));
+            }
         }
         if output.snapshots && t >= state.next_snapshot_time - 1e-15 {
             state.next_snapshot_time = t + output.interval;
@@ -438,6 +466,7 @@ pub fn run(
             last_checkpoint = Some((path, step));
             last_checkpoint_wall = Instant::now();
         }
+        meter.end();
         if stop {
             interrupted_by = Some(StopRequest::name_of(signal).to_string());
             break;
@@ -470,11 +499,17 @@ pub fn run(
     if comm.rank() == 0 {
         write_probe_csv(&out_dir.join("probes.csv"), case, &series)
             .map_err(|e| FlowFailure::Io(format!("cannot write probes.csv: {e}")))?;
+        if let Some(front) = &front {
+            front
+                .write_csv(&out_dir.join("front.csv"))
+                .map_err(|e| FlowFailure::Io(format!("cannot write front.csv: {e}")))?;
+        }
     }
     let probes = probe_statistics(case, &series, t);
+    let total_particles = domain.sum(particles.n_owned as f64) as usize;
     let result = FlowResult {
         scheme,
-        particles: domain.sum(particles.n_owned as f64) as usize,
+        particles: total_particles,
         fluid_particles: domain.sum(
             particles
                 .owned()
@@ -498,6 +533,10 @@ pub fn run(
         checkpoint: last_checkpoint.as_ref().map(|c| c.0.clone()),
         checkpoint_step: last_checkpoint.as_ref().map(|c| c.1),
         snapshots: state.snapshots.len(),
+        stopped_at_step_limit,
+        step_timing: meter.report(phases, iterations),
+        peak_memory: peak_memory(&domain, total_particles),
+        dam_break: front.as_ref().map(DamBreakFront::figures),
     };
     Ok((result, projection))
 }
