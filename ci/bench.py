@@ -26,6 +26,8 @@ figures of one run together, not absolute times across runs.
 
 Usage: ci/bench.py [--repeats N] [--quick]   (repeats of the small runs, default 3;
 --quick: the three smaller sizes only, for trying the script out)
+       ci/bench.py --jet   the §4.3 jet's strong and weak scaling instead (ci/bench_jet.py,
+                           issue 6; about 10-15 min: it first runs the jet to a developed state)
 """
 
 import json
@@ -275,7 +277,27 @@ def plots(results):
     return made
 
 
+def main_jet():
+    """`ci/bench --jet`: the jet's strong and weak scaling only (ci/bench_jet.py)."""
+    import bench_jet
+    result = bench_jet.bench_jet()
+    result["date"] = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    result["machine"] = machine()
+    (OUT / "jet_scaling.json").write_text(json.dumps(result, indent=2) + "\n")
+    content = (f"Measured {result['date']} on {result['machine']} by `ci/bench --jet`"
+               f" ({result['wall_time_s'] / 60:.1f} min).\n\n" + bench_jet.markdown(result))
+    (OUT / "jet_scaling.md").write_text(bench_jet.markdown(result, images="") + "\n")
+    text = README.read_text()
+    pattern = re.compile(r"(<!-- bench:jet -->\n).*?(<!-- /bench:jet -->)", re.S)
+    if not pattern.search(text):
+        sys.exit("ci/bench: README.md has no <!-- bench:jet --> block")
+    README.write_text(pattern.sub(lambda m: m.group(1) + content + "\n" + m.group(2), text))
+    print(content)
+
+
 def main():
+    if "--jet" in sys.argv:
+        return main_jet()
     repeats = 3
     if "--repeats" in sys.argv:
         repeats = int(sys.argv[sys.argv.index("--repeats") + 1])
