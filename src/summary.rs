@@ -53,6 +53,8 @@ pub struct SolverSummary {
     pub pc_type: String,
     pub rtol: f64,
     pub iterations: IterationStats,
+    /// How many times the preconditioner was built (fewer than the solves when reused).
+    pub preconditioner_builds: usize,
     pub last_solve: Option<SolveReport>,
 }
 

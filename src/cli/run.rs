@@ -317,6 +317,7 @@ fn solver_summary(
         pc_type: solver.pc_type()?,
         rtol: solver.rtol()?,
         iterations: IterationStats::from_iterations(iterations),
+        preconditioner_builds: solver.preconditioner_builds(),
         last_solve: last.cloned(),
     })
 }

@@ -29,7 +29,9 @@ use crate::neighbours::{NeighbourList, NeighbourSearch};
 use crate::operators::gradient::{gc_gradient, mps_gradient, MpsReference};
 use crate::operators::pnd::{particle_number_density, pnd_rate};
 use crate::particles::{Matrix, ParticleKind, Particles, Vector};
-use crate::petsc::{self, DistVector, Index, KrylovDefaults, SolveReport, Solver};
+use crate::petsc::{
+    self, DistVector, Index, KrylovDefaults, SolveReport, Solver, DEFAULT_REUSE_EXTRA_ITERATIONS,
+};
 use crate::ppe::{assemble_system, ParticleRoles, RowScratch};
 use crate::timing::PhaseTimes;
 use mpi::topology::SimpleCommunicator;
@@ -123,6 +125,10 @@ impl ProjectionStep {
         let defaults = KrylovDefaults::for_poisson(model.laplacian.scheme.is_symmetric());
         let mut solver = Solver::new(comm, prefix, &defaults)?;
         solver.set_initial_guess_nonzero(true)?;
+        // The PPE matrix changes little from step to step: BoomerAMG's hierarchy is kept
+        // until it costs DEFAULT_REUSE_EXTRA_ITERATIONS more iterations than when it was
+        // built (or the unknowns change); see Solver::enable_preconditioner_reuse.
+        solver.enable_preconditioner_reuse(DEFAULT_REUSE_EXTRA_ITERATIONS)?;
         Ok(ProjectionStep {
             search: NeighbourSearch::new(model.kernel.re),
             model,
@@ -399,9 +405,20 @@ impl ProjectionStep {
         let mut solution = DistVector::new(comm, system.row_particles.len())?;
         solution.set_local(&buffers.initial_guess)?;
         let solver = &mut self.solver;
+        let initial_guess = &buffers.initial_guess;
         let report = phases.time("solve", || -> petsc::Result<SolveReport> {
             solver.set_operator(&system.matrix)?;
-            solver.solve(&system.rhs, &mut solution)
+            match solver.solve(&system.rhs, &mut solution) {
+                // a preconditioner kept from an earlier step may fail where a fresh one
+                // would not: solve once more from the same guess with a rebuilt one
+                Err(petsc::Error::Diverged { .. }) if solver.preconditioner_reused() => {
+                    solution.set_local(initial_guess)?;
+                    solver.rebuild_preconditioner();
+                    solver.set_operator(&system.matrix)?;
+                    solver.solve(&system.rhs, &mut solution)
+                }
+                result => result,
+            }
         })?;
         let values = solution.to_local_vec()?;
         for p in particles.pressure[..n_owned].iter_mut() {

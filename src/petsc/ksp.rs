@@ -51,6 +51,30 @@ pub struct SolveReport {
     /// `KSPConvergedReason` as PETSc names it (e.g. `CONVERGED_RTOL`).
     pub reason: String,
     pub reason_code: i32,
+    /// Whether this solve applied a preconditioner built for an earlier operator
+    /// ([`Solver::enable_preconditioner_reuse`]).
+    pub preconditioner_reused: bool,
+}
+
+/// The iterations a reused preconditioner may cost beyond those of the solve right after its
+/// last rebuild before it is rebuilt: 2 (see [`Solver::enable_preconditioner_reuse`]).
+pub const DEFAULT_REUSE_EXTRA_ITERATIONS: i32 = 2;
+
+/// The state of preconditioner reuse across the solves of one [`Solver`].
+#[derive(Clone, Debug, Default)]
+struct ReuseState {
+    /// `None`: the preconditioner is rebuilt for every operator (PETSc's behaviour).
+    extra_iterations: Option<i32>,
+    /// Iterations of the last solve with a freshly built preconditioner.
+    fresh_iterations: Option<i32>,
+    /// Iterations of the last solve.
+    last_iterations: i32,
+    /// Whether the operator set last is solved with the previous preconditioner.
+    reusing: bool,
+    /// A rebuild asked for by [`Solver::rebuild_preconditioner`].
+    rebuild_requested: bool,
+    /// Preconditioner builds so far.
+    builds: usize,
 }
 
 /// A KSP bound to one options prefix (e.g. `ppe_` for `-ppe_ksp_type`).
@@ -60,6 +84,7 @@ pub struct Solver {
     /// Row layout (every rank's first row, then the total) of the operator set last:
     /// `KSPReset` is needed before one of another layout.
     operator_rows: Option<Vec<usize>>,
+    reuse: ReuseState,
 }
 
 impl Solver {
@@ -80,6 +105,7 @@ impl Solver {
             raw,
             prefix: prefix.to_string(),
             operator_rows: None,
+            reuse: ReuseState::default(),
         };
         let prefix_c = c_string(prefix)?;
         let ksp_type = c_string(defaults.ksp_type)?;
@@ -116,27 +142,97 @@ impl Solver {
         Ok(solver)
     }
 
+    /// Keeps the preconditioner across operators while it stays good: after
+    /// [`Solver::set_operator`] with a matrix of the same row layout, the preconditioner
+    /// built for an earlier matrix is applied (`KSPSetReusePreconditioner`) unless the last
+    /// solve took more than `extra_iterations` iterations beyond the solve right after the
+    /// last rebuild. The Krylov method always runs on the new matrix, so the solution meets
+    /// the same tolerance; only the iteration count can grow. The options database may
+    /// override `extra_iterations` with `-<prefix>pc_reuse_extra_its N` (a negative `N`
+    /// rebuilds for every operator). Meant for a sequence of slowly changing matrices (the
+    /// PPE of successive time steps): BoomerAMG's setup costs several of its V-cycles.
+    pub fn enable_preconditioner_reuse(&mut self, extra_iterations: i32) -> Result<()> {
+        let name = c"-pc_reuse_extra_its";
+        let prefix = c_string(&self.prefix)?;
+        let mut value: ffi::PetscInt = extra_iterations;
+        let mut set = ffi::PETSC_FALSE;
+        // SAFETY: the global options database (null), valid strings and out-pointers.
+        check("PetscOptionsGetInt", unsafe {
+            ffi::PetscOptionsGetInt(
+                std::ptr::null_mut(),
+                prefix.as_ptr(),
+                name.as_ptr(),
+                &mut value,
+                &mut set,
+            )
+        })?;
+        self.reuse.extra_iterations = (value >= 0).then_some(value);
+        Ok(())
+    }
+
+    /// Makes the next [`Solver::set_operator`] rebuild the preconditioner (e.g. after a solve
+    /// with a reused one failed).
+    pub fn rebuild_preconditioner(&mut self) {
+        self.reuse.rebuild_requested = true;
+    }
+
+    /// Whether the last operator set is solved with a preconditioner built for an earlier one.
+    pub fn preconditioner_reused(&self) -> bool {
+        self.reuse.reusing
+    }
+
+    /// How many times the preconditioner has been built.
+    pub fn preconditioner_builds(&self) -> usize {
+        self.reuse.builds
+    }
+
     /// Uses `matrix` as operator and preconditioner matrix. PETSc keeps its own reference,
     /// so the matrix may be dropped by the caller afterwards. Call again after re-filling the
-    /// matrix so that the preconditioner is rebuilt. A matrix of another size than the last
+    /// matrix so that the preconditioner is rebuilt (or, with
+    /// [`Solver::enable_preconditioner_reuse`], kept). A matrix of another size than the last
     /// one (the PPE's unknowns change as particles join or leave the free surface) resets the
     /// KSP first (`KSPReset`), keeping its type and options; so does the same size split
-    /// otherwise over the ranks (particles migrate). The layout is the same on every rank, so
-    /// every rank takes the same (collective) decision.
+    /// otherwise over the ranks (particles migrate). The layout is the same on every rank, and
+    /// so are the iteration counts, so every rank takes the same (collective) decisions.
     pub fn set_operator(&mut self, matrix: &DistMatrix) -> Result<()> {
-        if self
+        let same_layout = self
             .operator_rows
             .as_ref()
-            .is_some_and(|layout| layout != matrix.row_layout())
-        {
+            .is_some_and(|layout| layout == matrix.row_layout());
+        if self.operator_rows.is_some() && !same_layout {
             // SAFETY: valid KSP.
             check("KSPReset", unsafe { ffi::KSPReset(self.raw) })?;
         }
-        self.operator_rows = Some(matrix.row_layout().to_vec());
+        if !same_layout {
+            self.operator_rows = Some(matrix.row_layout().to_vec());
+        }
+        let reuse = &mut self.reuse;
+        reuse.reusing = same_layout
+            && !reuse.rebuild_requested
+            && match (reuse.extra_iterations, reuse.fresh_iterations) {
+                (Some(extra), Some(fresh)) => reuse.last_iterations <= fresh + extra,
+                _ => false,
+            };
+        reuse.rebuild_requested = false;
+        if !reuse.reusing {
+            reuse.builds += 1;
+        }
+        let flag = if reuse.reusing {
+            ffi::PETSC_TRUE
+        } else {
+            ffi::PETSC_FALSE
+        };
         // SAFETY: valid KSP and Mat.
-        check("KSPSetOperators", unsafe {
-            ffi::KSPSetOperators(self.raw, matrix.raw(), matrix.raw())
-        })
+        unsafe {
+            check(
+                "KSPSetReusePreconditioner",
+                ffi::KSPSetReusePreconditioner(self.raw, flag),
+            )?;
+            check(
+                "KSPSetOperators",
+                ffi::KSPSetOperators(self.raw, matrix.raw(), matrix.raw()),
+            )
+        }
     }
 
     /// Whether the solve starts from the values already in `x` (true) or from zero.
@@ -183,7 +279,14 @@ impl Solver {
             )?;
         }
         let reason_name = from_c(reason_text);
+        let preconditioner_reused = self.reuse.reusing;
+        self.reuse.last_iterations = iterations;
+        if !preconditioner_reused {
+            self.reuse.fresh_iterations = Some(iterations);
+        }
         if reason < 0 {
+            // a failed solve never counts as the reference of a fresh preconditioner
+            self.reuse.fresh_iterations = None;
             return Err(Error::Diverged {
                 prefix: self.prefix.clone(),
                 reason: reason_name,
@@ -197,6 +300,7 @@ impl Solver {
             residual_norm,
             reason: reason_name,
             reason_code: reason,
+            preconditioner_reused,
         })
     }
 

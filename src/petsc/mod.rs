@@ -18,7 +18,7 @@ mod matrix;
 mod session;
 mod vector;
 
-pub use ksp::{KrylovDefaults, SolveReport, Solver};
+pub use ksp::{KrylovDefaults, SolveReport, Solver, DEFAULT_REUSE_EXTRA_ITERATIONS};
 pub use matrix::DistMatrix;
 pub use session::Petsc;
 pub use vector::DistVector;
