@@ -123,6 +123,19 @@ impl NeighbourSearch {
         n_targets: usize,
         list: &mut NeighbourList,
     ) -> Result<(), NonFinitePosition> {
+        // r2 > 0 excludes i itself and coincident copies
+        self.collect(positions, n_targets, list, |_, r2| r2 > 0.0)
+    }
+
+    /// Fills `list` with, for each target `i`, the `j` of the 3^DIM cells around it with
+    /// `|r_j - r_i|^2 <= re^2` for which `keep(j, |r_j - r_i|^2)` holds, sorted by index.
+    fn collect(
+        &mut self,
+        positions: &[Vector],
+        n_targets: usize,
+        list: &mut NeighbourList,
+        keep: impl Fn(usize, f64) -> bool,
+    ) -> Result<(), NonFinitePosition> {
         assert!(n_targets <= positions.len());
         assert!(
             positions.len() <= u32::MAX as usize,
@@ -141,8 +154,7 @@ impl NeighbourSearch {
                 for &j in members {
                     let d = positions[j as usize] - xi;
                     let r2 = d.norm_squared();
-                    // r2 > 0 excludes i itself and coincident copies
-                    if r2 > 0.0 && r2 <= re2 {
+                    if r2 <= re2 && keep(j as usize, r2) && j as usize != i {
                         list.indices.push(j);
                     }
                 }
@@ -225,6 +237,120 @@ impl NeighbourSearch {
     #[inline]
     fn linear_index(&self, c: &[usize; DIM]) -> usize {
         linear_index(c, &self.cells_per_dim)
+    }
+}
+
+/// A Verlet list: the neighbour lists of successive particle configurations filtered out of
+/// one candidate list, built with a cell-list search of radius `re + skin` and kept while no
+/// particle has moved more than `skin / 2` since (and the store holds the same particles in
+/// the same order, checked by `global_id`).
+///
+/// Why it is exact: with `delta_i` the displacement of particle i since the candidate build,
+/// `|r_j - r_i| <= re` implies `|r0_j - r0_i| <= re + |delta_i| + |delta_j| <= re + skin`, so
+/// every pair within `re` now is a candidate. The filter applies the same test
+/// (`0 < |r_j - r_i|^2 <= re^2`, the same expression) to candidates in increasing index
+/// order, so the lists equal those of [`NeighbourSearch::build`] bit for bit. Candidates keep
+/// coincident pairs (`|r0_j - r0_i| = 0`, `j != i`), which may separate later.
+///
+/// The margin `skin / 2` is shrunk by 1e-6 of itself and by `64 eps max|x|` for rounding.
+#[derive(Clone, Debug)]
+pub struct VerletNeighbours {
+    re: f64,
+    skin: f64,
+    search: NeighbourSearch,
+    candidates: NeighbourList,
+    /// Positions and identifiers of the store when the candidates were built.
+    reference_positions: Vec<Vector>,
+    reference_ids: Vec<u64>,
+    /// Number of candidate builds so far.
+    rebuilds: usize,
+}
+
+impl VerletNeighbours {
+    /// Neighbours within `re`, candidates within `re + skin`.
+    pub fn new(re: f64, skin: f64) -> Self {
+        assert!(
+            skin.is_finite() && skin >= 0.0,
+            "the Verlet skin must be finite and non-negative"
+        );
+        Self {
+            re,
+            skin,
+            search: NeighbourSearch::new(re + skin),
+            candidates: NeighbourList::new(),
+            reference_positions: Vec::new(),
+            reference_ids: Vec::new(),
+            rebuilds: 0,
+        }
+    }
+
+    /// Support radius of the lists.
+    pub fn re(&self) -> f64 {
+        self.re
+    }
+
+    /// How many times the candidates were searched for.
+    pub fn rebuilds(&self) -> usize {
+        self.rebuilds
+    }
+
+    /// Builds `list` (targets `0..n_targets` against all `positions`, within `re`), from the
+    /// candidates if they still cover the configuration, else after searching them again.
+    /// `ids[j]` identifies particle `j` over the run. Returns whether candidates were searched.
+    pub fn build(
+        &mut self,
+        positions: &[Vector],
+        ids: &[u64],
+        n_targets: usize,
+        list: &mut NeighbourList,
+    ) -> Result<bool, NonFinitePosition> {
+        assert_eq!(positions.len(), ids.len());
+        let rebuilt = !self.covers(positions, ids, n_targets);
+        if rebuilt {
+            // coincident copies (r2 = 0, j != i) are candidates too: they may separate
+            self.search
+                .collect(positions, n_targets, &mut self.candidates, |_, _| true)?;
+            self.reference_positions.clear();
+            self.reference_positions.extend_from_slice(positions);
+            self.reference_ids.clear();
+            self.reference_ids.extend_from_slice(ids);
+            self.rebuilds += 1;
+        }
+        let re2 = self.re * self.re;
+        list.clear();
+        list.offsets.push(0);
+        for i in 0..n_targets {
+            let xi = positions[i];
+            for &j in self.candidates.of(i) {
+                let d = positions[j as usize] - xi;
+                let r2 = d.norm_squared();
+                if r2 > 0.0 && r2 <= re2 {
+                    list.indices.push(j);
+                }
+            }
+            list.offsets.push(list.indices.len());
+        }
+        Ok(rebuilt)
+    }
+
+    /// Whether the candidates cover `positions`: same targets and store (by id, in order),
+    /// every displacement at most the margin. False for non-finite positions.
+    fn covers(&self, positions: &[Vector], ids: &[u64], n_targets: usize) -> bool {
+        if self.candidates.n_targets() != n_targets || self.reference_ids != ids {
+            return false;
+        }
+        let mut max_displacement2: f64 = 0.0;
+        let mut max_abs: f64 = 0.0;
+        for (x, x0) in positions.iter().zip(&self.reference_positions) {
+            let d2 = (x - x0).norm_squared();
+            if !d2.is_finite() {
+                return false; // a search follows and reports the non-finite position
+            }
+            max_displacement2 = max_displacement2.max(d2);
+            max_abs = max_abs.max(x.amax());
+        }
+        let margin = 0.5 * self.skin * (1.0 - 1e-6) - 64.0 * f64::EPSILON * max_abs;
+        margin > 0.0 && max_displacement2 <= margin * margin
     }
 }
 
@@ -373,6 +499,52 @@ mod tests {
         assert_eq!(list, first);
         assert_eq!((list.indices().as_ptr(), list.offsets().as_ptr()), pointers);
         assert_eq!(search.sorted.as_ptr(), sorted_pointer);
+    }
+
+    #[test]
+    fn verlet_lists_match_brute_force_as_particles_move() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let re = 0.1;
+        let mut positions: Vec<Vector> = (0..600)
+            .map(|_| Vector::from_fn(|_, _| rng.random_range(0.0..1.0)))
+            .collect();
+        // a coincident pair that separates: a candidate although at distance 0 when searched
+        positions[1] = positions[0];
+        let mut ids: Vec<u64> = (0..600).collect();
+        let mut verlet = VerletNeighbours::new(re, 0.05);
+        let mut list = NeighbourList::new();
+        let mut searched = 0;
+        for step in 0..40 {
+            if step == 20 {
+                ids.swap(3, 4); // another store order: the candidates no longer apply
+            }
+            searched += usize::from(verlet.build(&positions, &ids, 500, &mut list).unwrap());
+            let expected = brute_force(&positions, 500, re);
+            for (i, want) in expected.iter().enumerate() {
+                assert_eq!(list.of(i), want.as_slice(), "step {step}, target {i}");
+            }
+            for x in positions.iter_mut() {
+                *x += Vector::from_fn(|_, _| rng.random_range(-0.003..0.003));
+            }
+            positions[1][0] += 0.001;
+        }
+        assert_eq!(searched, verlet.rebuilds());
+        // 40 configurations, at most about 0.003 sqrt(DIM) per step against a margin of 0.025
+        assert!((3..40).contains(&searched), "{searched} searches");
+    }
+
+    #[test]
+    fn verlet_list_reports_a_non_finite_position() {
+        let mut positions = vec![Vector::zeros(), Vector::repeat(0.5)];
+        let mut verlet = VerletNeighbours::new(1.0, 0.5);
+        let mut list = NeighbourList::new();
+        assert!(verlet.build(&positions, &[0, 1], 2, &mut list).unwrap());
+        assert_eq!(list.of(0), &[1]);
+        positions[1][0] = f64::NAN;
+        assert_eq!(
+            verlet.build(&positions, &[0, 1], 2, &mut list),
+            Err(NonFinitePosition { index: 1 })
+        );
     }
 
     #[test]

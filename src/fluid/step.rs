@@ -25,7 +25,7 @@ use super::shifting::ShiftReport;
 use super::sources::ppe_source;
 use crate::case::{CorrectionSupport, GradientScheme};
 use crate::domain::Domain;
-use crate::neighbours::{NeighbourList, NeighbourSearch};
+use crate::neighbours::{NeighbourList, VerletNeighbours};
 use crate::operators::gradient::{gc_gradient, mps_gradient, MpsReference};
 use crate::operators::pnd::{particle_number_density, pnd_rate};
 use crate::particles::{Matrix, ParticleKind, Particles, Vector};
@@ -98,10 +98,18 @@ struct StepBuffers {
 /// The projection solver of a run: the model, the buffers and the pressure KSP.
 pub struct ProjectionStep {
     pub model: FluidModel,
-    search: NeighbourSearch,
+    search: VerletNeighbours,
     buffers: StepBuffers,
     solver: Solver,
 }
+
+/// The Verlet skin of the neighbour lists, over d0: candidates within re + 0.5 d0 serve every
+/// configuration until some particle has moved 0.25 d0, i.e. both searches of a step (at r^k
+/// and r*, a particle moves at most about courant d0 = 0.2 d0 in between) and, in a slow flow,
+/// hundreds of steps. Measured (tank, d0 10 mm, 1000 steps, 1 rank): neighbours 1.08 ms/step
+/// with a fresh search at both, 0.10 / 0.12 / 0.12 / 0.14 ms/step with skins 0.1 / 0.25 / 0.5
+/// / 1.0 d0; 0.5 keeps the margin for fast flows (jets) at little cost.
+const VERLET_SKIN_OVER_D0: f64 = 0.5;
 
 fn moves(kind: ParticleKind) -> bool {
     matches!(kind, ParticleKind::Fluid)
@@ -130,7 +138,7 @@ impl ProjectionStep {
         // built (or the unknowns change); see Solver::enable_preconditioner_reuse.
         solver.enable_preconditioner_reuse(DEFAULT_REUSE_EXTRA_ITERATIONS)?;
         Ok(ProjectionStep {
-            search: NeighbourSearch::new(model.kernel.re),
+            search: VerletNeighbours::new(model.kernel.re, VERLET_SKIN_OVER_D0 * model.d0),
             model,
             buffers: StepBuffers::default(),
             solver,
@@ -232,9 +240,11 @@ impl ProjectionStep {
             self.search
                 .build(
                     &particles.position,
+                    &particles.global_id,
                     particles.n_owned,
                     &mut self.buffers.neighbours,
                 )
+                .map(|_| ())
                 .map_err(|e| StepFailure::NonFinite(format!("{e:?}")))
         })
     }
