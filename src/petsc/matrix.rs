@@ -131,6 +131,19 @@ impl DistMatrix {
         self.global_rows
     }
 
+    /// Promises PETSc (`MAT_SORTED_FULL`) that every owned row will be set by exactly one
+    /// [`DistMatrix::set_row`] call holding all its preallocated entries, columns in
+    /// increasing order; AIJ then copies each row instead of searching the insertion place of
+    /// each entry. Breaking the promise corrupts the matrix silently: call it only where the
+    /// caller guarantees it (the Poisson assembly). Measured there (tank, d0 2.5 mm, 1 rank):
+    /// MatSetValues 3.0-4.0 -> 0.9 ms per assembly.
+    pub fn promise_sorted_full_rows(&mut self) -> Result<()> {
+        // SAFETY: valid Mat.
+        check("MatSetOption", unsafe {
+            ffi::MatSetOption(self.raw, ffi::MAT_SORTED_FULL, ffi::PETSC_TRUE)
+        })
+    }
+
     /// Sets (inserts, replacing) the entries of one owned row: `values[k]` at column
     /// `columns[k]`, global indices.
     pub fn set_row(&mut self, row: Index, columns: &[Index], values: &[f64]) -> Result<()> {

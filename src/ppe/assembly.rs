@@ -35,6 +35,7 @@ pub struct ParticleRoles<'a> {
 #[derive(Default)]
 pub struct RowScratch {
     coefficients: Vec<f64>,
+    entries: Vec<(Index, f64)>,
     columns: Vec<Index>,
     values: Vec<f64>,
 }
@@ -100,6 +101,8 @@ pub fn assemble_system(
         off_diagonal_counts.push(off_diagonal);
     }
     let mut matrix = DistMatrix::new(comm, &diagonal_counts, &off_diagonal_counts)?;
+    // each row below is set once, whole (the preallocation counts exactly its entries), sorted
+    matrix.promise_sorted_full_rows()?;
     if !row_particles.is_empty() && matrix.row_start() != row_start as usize {
         return Err(petsc::Error::Argument(format!(
             "global rows start at {row_start} but PETSc's layout gives this rank rows from {}",
@@ -125,22 +128,27 @@ pub fn assemble_system(
             &mut scratch.coefficients,
         );
         let row = roles.global_row[i].expect("rows are unknown particles");
-        scratch.columns.clear();
-        scratch.values.clear();
-        scratch.columns.push(row);
-        scratch.values.push(shift + sum);
+        scratch.entries.clear();
+        scratch.entries.push((row, shift + sum));
         for (&j, &a_ij) in nb.iter().zip(&scratch.coefficients) {
             let j = j as usize;
             if !roles.in_laplacian[j] {
                 continue;
             }
             match roles.global_row[j] {
-                Some(column) => {
-                    scratch.columns.push(column);
-                    scratch.values.push(-a_ij);
-                }
+                Some(column) => scratch.entries.push((column, -a_ij)),
                 None => rhs_values[k] += a_ij * roles.dirichlet_value[j],
             }
+        }
+        // Columns in increasing order (the diagonal comes first, halo columns after the owned
+        // ones): with the whole row in one call and exact preallocation, that is the
+        // `promise_sorted_full_rows` contract. The stored matrix is the same either way.
+        scratch.entries.sort_unstable_by_key(|&(column, _)| column);
+        scratch.columns.clear();
+        scratch.values.clear();
+        for &(column, value) in &scratch.entries {
+            scratch.columns.push(column);
+            scratch.values.push(value);
         }
         matrix.set_row(row, &scratch.columns, &scratch.values)?;
     }
