@@ -25,11 +25,13 @@ use super::shifting::ShiftReport;
 use super::sources::ppe_source;
 use crate::case::{CorrectionSupport, GradientScheme};
 use crate::domain::Domain;
-use crate::neighbours::{NeighbourList, NeighbourSearch};
+use crate::neighbours::{NeighbourList, VerletNeighbours};
 use crate::operators::gradient::{gc_gradient, mps_gradient, MpsReference};
 use crate::operators::pnd::{particle_number_density, pnd_rate};
 use crate::particles::{Matrix, ParticleKind, Particles, Vector};
-use crate::petsc::{self, DistVector, Index, KrylovDefaults, SolveReport, Solver};
+use crate::petsc::{
+    self, DistVector, Index, KrylovDefaults, SolveReport, Solver, DEFAULT_REUSE_EXTRA_ITERATIONS,
+};
 use crate::ppe::{assemble_system, ParticleRoles, RowScratch};
 use crate::timing::PhaseTimes;
 use mpi::topology::SimpleCommunicator;
@@ -96,10 +98,18 @@ struct StepBuffers {
 /// The projection solver of a run: the model, the buffers and the pressure KSP.
 pub struct ProjectionStep {
     pub model: FluidModel,
-    search: NeighbourSearch,
+    search: VerletNeighbours,
     buffers: StepBuffers,
     solver: Solver,
 }
+
+/// The Verlet skin of the neighbour lists, over d0: candidates within re + 0.5 d0 serve every
+/// configuration until some particle has moved 0.25 d0, i.e. both searches of a step (at r^k
+/// and r*, a particle moves at most about courant d0 = 0.2 d0 in between) and, in a slow flow,
+/// hundreds of steps. Measured (tank, d0 10 mm, 1000 steps, 1 rank): neighbours 1.08 ms/step
+/// with a fresh search at both, 0.10 / 0.12 / 0.12 / 0.14 ms/step with skins 0.1 / 0.25 / 0.5
+/// / 1.0 d0; 0.5 keeps the margin for fast flows (jets) at little cost.
+const VERLET_SKIN_OVER_D0: f64 = 0.5;
 
 fn moves(kind: ParticleKind) -> bool {
     matches!(kind, ParticleKind::Fluid)
@@ -123,8 +133,12 @@ impl ProjectionStep {
         let defaults = KrylovDefaults::for_poisson(model.laplacian.scheme.is_symmetric());
         let mut solver = Solver::new(comm, prefix, &defaults)?;
         solver.set_initial_guess_nonzero(true)?;
+        // The PPE matrix changes little from step to step: BoomerAMG's hierarchy is kept
+        // until it costs DEFAULT_REUSE_EXTRA_ITERATIONS more iterations than when it was
+        // built (or the unknowns change); see Solver::enable_preconditioner_reuse.
+        solver.enable_preconditioner_reuse(DEFAULT_REUSE_EXTRA_ITERATIONS)?;
         Ok(ProjectionStep {
-            search: NeighbourSearch::new(model.kernel.re),
+            search: VerletNeighbours::new(model.kernel.re, VERLET_SKIN_OVER_D0 * model.d0),
             model,
             buffers: StepBuffers::default(),
             solver,
@@ -226,9 +240,11 @@ impl ProjectionStep {
             self.search
                 .build(
                     &particles.position,
+                    &particles.global_id,
                     particles.n_owned,
                     &mut self.buffers.neighbours,
                 )
+                .map(|_| ())
                 .map_err(|e| StepFailure::NonFinite(format!("{e:?}")))
         })
     }
@@ -399,9 +415,20 @@ impl ProjectionStep {
         let mut solution = DistVector::new(comm, system.row_particles.len())?;
         solution.set_local(&buffers.initial_guess)?;
         let solver = &mut self.solver;
+        let initial_guess = &buffers.initial_guess;
         let report = phases.time("solve", || -> petsc::Result<SolveReport> {
             solver.set_operator(&system.matrix)?;
-            solver.solve(&system.rhs, &mut solution)
+            match solver.solve(&system.rhs, &mut solution) {
+                // a preconditioner kept from an earlier step may fail where a fresh one
+                // would not: solve once more from the same guess with a rebuilt one
+                Err(petsc::Error::Diverged { .. }) if solver.preconditioner_reused() => {
+                    solution.set_local(initial_guess)?;
+                    solver.rebuild_preconditioner();
+                    solver.set_operator(&system.matrix)?;
+                    solver.solve(&system.rhs, &mut solution)
+                }
+                result => result,
+            }
         })?;
         let values = solution.to_local_vec()?;
         for p in particles.pressure[..n_owned].iter_mut() {
