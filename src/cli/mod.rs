@@ -11,6 +11,7 @@
 mod check;
 mod operators;
 pub mod petsc_args;
+mod plot;
 mod run;
 
 use clap::{Parser, Subcommand};
@@ -50,6 +51,9 @@ enum Command {
         #[arg(long)]
         markdown: bool,
     },
+    /// Plot runs as PNG: their probes against time, overlaid (e.g. HL against CHL), with the
+    /// analytical curve; §4.5 diffusion runs as steady-state RMSE against L/D with Table 2.
+    Plot(plot::PlotArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -140,5 +144,6 @@ pub fn main() -> i32 {
             0
         }
         Command::Run(run_args) => run::run_command(&run_args, &split.petsc),
+        Command::Plot(plot_args) => plot::plot_command(&plot_args),
     }
 }

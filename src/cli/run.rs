@@ -132,6 +132,14 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
         if !args.quiet {
             println!("results: {}", out_dir.join("summary.json").display());
         }
+        if matches!(case.geometry, Geometry::Tank(_) | Geometry::Jet(_)) {
+            // The results are complete without the plot: a failure to draw it is a warning.
+            match crate::output::plot::write_run_plot(&out_dir) {
+                Ok(path) if !args.quiet => println!("plot: {}", path.display()),
+                Ok(_) => {}
+                Err(error) => eprintln!("warning: no probe plot: {error}"),
+            }
+        }
     }
     Ok(())
 }

@@ -1,4 +1,7 @@
-//! What a run shows and writes: progress lines, and (in later stages) probes and snapshots.
+//! What a run shows and writes: progress lines, probes, state dumps and PNG plots.
 pub mod dump;
+pub mod plot;
+pub mod plot_data;
+mod plot_draw;
 pub mod probes;
 pub mod progress;

@@ -1,0 +1,45 @@
+//! `chlmps plot RUN... [--out FILE.png] [--probe NAME]` (see [`crate::output::plot`]). No MPI,
+//! no PETSc: it reads finished runs' `probes.csv` and `summary.json`.
+
+use crate::output::plot::{plot_runs, PlotError, TimeWindow};
+use std::path::PathBuf;
+
+#[derive(clap::Args, Debug)]
+pub struct PlotArgs {
+    /// Output directories of finished runs (`chlmps run --out DIR`), overlaid in this order.
+    #[arg(required = true, value_name = "RUN")]
+    runs: Vec<PathBuf>,
+    /// The PNG to write.
+    #[arg(long, value_name = "FILE.png", default_value = "plot.png")]
+    out: PathBuf,
+    /// Only this probe (default: every probe of the first run, one panel each).
+    #[arg(long, value_name = "NAME")]
+    probe: Option<String>,
+    /// Only the samples from this time on (s).
+    #[arg(long, value_name = "SECONDS")]
+    from: Option<f64>,
+    /// Only the samples up to this time (s).
+    #[arg(long, value_name = "SECONDS")]
+    to: Option<f64>,
+}
+
+/// Runs `chlmps plot`; returns the exit code (2 bad input, 1 the PNG could not be written).
+pub fn plot_command(args: &PlotArgs) -> i32 {
+    let window = TimeWindow {
+        from: args.from,
+        to: args.to,
+    };
+    match plot_runs(&args.runs, &args.out, args.probe.as_deref(), window) {
+        Ok(()) => {
+            println!("plot: {}", args.out.display());
+            0
+        }
+        Err(error) => {
+            eprintln!("error: {error}");
+            match error {
+                PlotError::Input(_) => 2,
+                PlotError::Io(_) => 1,
+            }
+        }
+    }
+}

@@ -1,0 +1,268 @@
+//! PNG plots of runs: every flow run's probes (`probes.png`, written at the end of the run)
+//! and `chlmps plot RUN...`, which overlays runs (HL against CHL, as the paper's Figs. 3, 4,
+//! 6, 7, 9 and 14) or, for §4.5 diffusion runs, draws Table 2's RMSE against L/D.
+//!
+//! Probe plots: one panel per probe, stacked; time on x (`t [s]`), the probe's quantity on y
+//! with its unit (`p [Pa]`, `n/n0 [-]`, `|u| [m/s]`, `phi [-]`); one line per run, labelled
+//! from its `summary.json` ([`legend_labels`]); the analytical pressure of the first run that
+//! has one, drawn once, in black, on top: `rho |g_d(t)| (h - y)` in a tank, `rho U^2 / 2` on
+//! a jet's plate ([`crate::scenarios::flow_probes::analytic_pressure`]). The y range spans
+//! the 0.5 to 99.5 percentiles of the runs' samples (and the whole analytical curve), padded
+//! by 5 %: the jets' pressure has isolated spikes of one sample that would otherwise flatten
+//! the rest; a sample outside the range is clipped at the panel's edge, never dropped from
+//! the statistics (those are in `summary.json`).
+//!
+//! Text: `plotters` draws it with a font it is given. Chosen: its `ab_glyph` feature (pure
+//! Rust rasteriser) with DejaVu Sans read at run time from Debian's `fonts-dejavu-core`
+//! (`ci/deps` installs it; `CHLMPS_PLOT_FONT` names another TrueType file). The alternative,
+//! the `ttf` feature, goes through font-kit to the system's fontconfig and freetype: two C
+//! libraries and their -dev packages at build time, and a font lookup by name that differs
+//! between machines. Here the only outside piece is one font file at a fixed path, and a
+//! missing file is one clear error.
+
+use super::plot_data::{legend_labels, read_probe_table, read_summary, ProbeTable, RunSummary};
+use super::plot_draw::{draw_diffusion_chart, draw_panels, Curve, CurveStyle, Panel};
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// Why a plot could not be made.
+#[derive(Clone, Debug)]
+pub enum PlotError {
+    /// Missing or malformed input (a run directory, a probe name, the font).
+    Input(String),
+    /// The PNG could not be drawn or written.
+    Io(String),
+}
+
+impl std::fmt::Display for PlotError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PlotError::Input(message) | PlotError::Io(message) => f.write_str(message),
+        }
+    }
+}
+
+/// The environment variable that names the font file instead of [`DEFAULT_FONT`].
+pub const FONT_VARIABLE: &str = "CHLMPS_PLOT_FONT";
+/// DejaVu Sans as Debian's `fonts-dejavu-core` installs it.
+pub const DEFAULT_FONT: &str = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
+/// The family name the drawing code asks for.
+pub(super) const FONT_FAMILY: &str = "sans-serif";
+
+/// Registers the font with `plotters` (once per process; the outcome is kept).
+fn ensure_font() -> Result<(), PlotError> {
+    static FONT: OnceLock<Result<(), String>> = OnceLock::new();
+    FONT.get_or_init(|| {
+        let (path, from_variable) = match std::env::var_os(FONT_VARIABLE) {
+            Some(path) => (PathBuf::from(path), true),
+            None => (PathBuf::from(DEFAULT_FONT), false),
+        };
+        let hint = if from_variable {
+            format!("(from {FONT_VARIABLE})")
+        } else {
+            format!(
+                "(install Debian's fonts-dejavu-core, e.g. by ci/deps, or set {FONT_VARIABLE} \
+                 to a TrueType font file)"
+            )
+        };
+        let bytes = std::fs::read(&path).map_err(|e| {
+            format!(
+                "{}: cannot read the font for the plot's text: {e} {hint}",
+                path.display()
+            )
+        })?;
+        // plotters keeps fonts for the life of the process: leaked once, deliberately.
+        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+        plotters::style::register_font(FONT_FAMILY, plotters::style::FontStyle::Normal, bytes)
+            .map_err(|_| format!("{}: not a TrueType/OpenType font {hint}", path.display()))
+    })
+    .clone()
+    .map_err(PlotError::Input)
+}
+
+/// The y-axis label of a probe quantity, with its unit.
+fn quantity_axis(quantity: &str) -> String {
+    match quantity {
+        "pressure" => "p [Pa]".to_string(),
+        "pnd-ratio" => "n/n0 [-]".to_string(),
+        "velocity" => "|u| [m/s]".to_string(),
+        "scalar" => "phi [-]".to_string(),
+        other => format!("{other} [?]"),
+    }
+}
+
+/// What the analytical column of probe `name` is (from the run's statistics: a jet's
+/// pressure probe has a steady value).
+fn analytic_label(summary: &RunSummary, name: &str) -> String {
+    let jet = summary
+        .probe_statistics(name)
+        .is_some_and(|p| !p["steady"].is_null());
+    if jet {
+        "analytic: ρU²/2 (Bernoulli)".to_string()
+    } else {
+        "analytic: ρ|g_d(t)|(h − y)".to_string()
+    }
+}
+
+/// The part of the runs to plot: `t` in `[from, to]` (each end open when `None`).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct TimeWindow {
+    pub from: Option<f64>,
+    pub to: Option<f64>,
+}
+
+impl TimeWindow {
+    fn contains(&self, t: f64) -> bool {
+        self.from.is_none_or(|from| t >= from) && self.to.is_none_or(|to| t <= to)
+    }
+}
+
+/// One panel per probe (or only `only`), the runs overlaid, the analytic curve once.
+fn probe_panels(
+    tables: &[ProbeTable],
+    summaries: &[RunSummary],
+    labels: &[String],
+    only: Option<&str>,
+    window: TimeWindow,
+) -> Result<Vec<Panel>, PlotError> {
+    let end = tables
+        .iter()
+        .filter_map(|t| t.times.last().copied())
+        .fold(0.0, f64::max);
+    let (from, to) = (window.from.unwrap_or(0.0), window.to.unwrap_or(end));
+    if from.partial_cmp(&to) != Some(std::cmp::Ordering::Less) {
+        return Err(PlotError::Input(format!(
+            "the time window [{from}, {to}] s is empty (the runs end at {end} s)"
+        )));
+    }
+    let zip_points = |times: &[f64], values: &[f64]| -> Vec<(f64, f64)> {
+        times
+            .iter()
+            .copied()
+            .zip(values.iter().copied())
+            .filter(|&(t, _)| window.contains(t))
+            .collect()
+    };
+    let first = &tables[0];
+    let names: Vec<String> = match only {
+        Some(name) => vec![name.to_string()],
+        None => first.probes.iter().map(|p| p.name.clone()).collect(),
+    };
+    let mut panels = Vec::new();
+    for name in &names {
+        let mut curves = Vec::new();
+        let mut analytic = None;
+        let mut quantity = None;
+        for ((table, summary), label) in tables.iter().zip(summaries).zip(labels) {
+            let probe = table.probe(name).ok_or_else(|| {
+                let known: Vec<&str> = table.probes.iter().map(|p| p.name.as_str()).collect();
+                PlotError::Input(format!(
+                    "{}: no probe named `{name}` (its probes: {})",
+                    table.path.display(),
+                    known.join(", ")
+                ))
+            })?;
+            match &quantity {
+                None => quantity = Some(probe.quantity.clone()),
+                Some(q) if *q != probe.quantity => {
+                    return Err(PlotError::Input(format!(
+                        "{}: probe `{name}` records {}, the first run's records {q}",
+                        table.path.display(),
+                        probe.quantity
+                    )))
+                }
+                Some(_) => {}
+            }
+            curves.push(Curve {
+                label: label.clone(),
+                points: zip_points(&table.times, &probe.values),
+                style: CurveStyle::Run(curves.len()),
+            });
+            if analytic.is_none() {
+                analytic = probe.analytic.as_ref().map(|values| Curve {
+                    label: analytic_label(summary, name),
+                    points: zip_points(&table.times, values),
+                    style: CurveStyle::Analytic,
+                });
+            }
+        }
+        curves.extend(analytic);
+        let quantity = quantity.unwrap_or_default();
+        panels.push(Panel {
+            title: format!("{}: probe {name} ({quantity})", summaries[0].case_name),
+            x_label: "t [s]".to_string(),
+            y_label: quantity_axis(&quantity),
+            curves,
+            x_range: Some((from, to)),
+        });
+    }
+    Ok(panels)
+}
+
+/// The name of a run's own plot, in its output directory.
+pub const RUN_PLOT: &str = "probes.png";
+
+/// Width of every plot, and the height of one probe panel (pixels).
+const WIDTH: u32 = 1000;
+const PANEL_HEIGHT: u32 = 420;
+
+/// The pixel size of a probe plot with `panels` panels.
+pub fn probe_plot_size(panels: usize) -> (u32, u32) {
+    (WIDTH, PANEL_HEIGHT * panels.max(1) as u32)
+}
+
+/// Plots the probes of the flow run in `dir` (its `probes.csv` and `summary.json`) into
+/// `dir/probes.png`; returns that path.
+pub fn write_run_plot(dir: &Path) -> Result<PathBuf, PlotError> {
+    let out = dir.join(RUN_PLOT);
+    plot_runs(&[dir.to_path_buf()], &out, None, TimeWindow::default())?;
+    Ok(out)
+}
+
+/// `chlmps plot`: overlays the runs in `dirs` into `out` (every probe, or only `probe`, over
+/// `window`), or, if they are all diffusion runs, draws the steady-state RMSE of HL and CHL
+/// against L/D with the paper's Table 2.
+pub fn plot_runs(
+    dirs: &[PathBuf],
+    out: &Path,
+    probe: Option<&str>,
+    window: TimeWindow,
+) -> Result<(), PlotError> {
+    if dirs.is_empty() {
+        return Err(PlotError::Input("no run directories given".to_string()));
+    }
+    let summaries = dirs
+        .iter()
+        .map(|dir| read_summary(dir))
+        .collect::<Result<Vec<_>, _>>()?;
+    let diffusion = summaries.iter().filter(|s| s.is_diffusion()).count();
+    if diffusion == summaries.len() {
+        if probe.is_some() || window.from.is_some() || window.to.is_some() {
+            return Err(PlotError::Input(
+                "--probe, --from, --to: diffusion runs are plotted as RMSE against L/D, not \
+                 against time"
+                    .to_string(),
+            ));
+        }
+        ensure_font()?;
+        return draw_diffusion_chart(out, &summaries);
+    }
+    if diffusion > 0 {
+        let odd = summaries
+            .iter()
+            .find(|s| s.is_diffusion())
+            .expect("counted");
+        return Err(PlotError::Input(format!(
+            "{}: a diffusion run cannot be overlaid on flow runs' probes",
+            odd.path.display()
+        )));
+    }
+    let tables = dirs
+        .iter()
+        .map(|dir| read_probe_table(&dir.join("probes.csv")))
+        .collect::<Result<Vec<_>, _>>()?;
+    let labels = legend_labels(&summaries, dirs);
+    let panels = probe_panels(&tables, &summaries, &labels, probe, window)?;
+    ensure_font()?;
+    draw_panels(out, &panels, probe_plot_size(panels.len()))
+}
