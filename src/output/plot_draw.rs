@@ -113,6 +113,16 @@ fn x_range(curves: &[Curve]) -> (f64, f64) {
     }
 }
 
+/// Decimals that tell apart ticks about `span / 5` apart (one more than the step's first
+/// significant digit needs): 0 for a 200 Pa span, 7 for n/n0 varying by 5e-5.
+fn tick_decimals(span: f64) -> usize {
+    let step = span / 5.0;
+    if !(step.is_finite() && step > 0.0) {
+        return 2;
+    }
+    (1.0 - step.log10().floor()).clamp(0.0, 12.0) as usize
+}
+
 /// Draws `panels` stacked into the PNG `out` of `size` pixels.
 pub fn draw_panels(out: &Path, panels: &[Panel], size: (u32, u32)) -> Result<(), PlotError> {
     let root = BitMapBackend::new(out, size).into_drawing_area();
@@ -130,16 +140,25 @@ fn draw_panel(
 ) -> Result<(), DrawingAreaErrorKind<<BitMapBackend<'static> as DrawingBackend>::ErrorType>> {
     let (x0, x1) = panel.x_range.unwrap_or_else(|| x_range(&panel.curves));
     let (y0, y1) = y_range(&panel.curves);
+    let y_decimals = tick_decimals(y1 - y0);
+    let y_format = move |v: &f64| format!("{v:.y_decimals$}");
+    // Room for the longest tick label (about 9 px a character at 15 px) and the axis title.
+    let label_chars = [y0, y1]
+        .iter()
+        .map(|v| y_format(v).len())
+        .max()
+        .unwrap_or(4);
     let mut chart = ChartBuilder::on(area)
         .caption(&panel.title, (FONT_FAMILY, 22))
         .margin(14)
         .x_label_area_size(48)
-        .y_label_area_size(78)
+        .y_label_area_size(36 + 9 * label_chars as u32)
         .build_cartesian_2d(x0..x1, y0..y1)?;
     chart
         .configure_mesh()
         .x_desc(&panel.x_label)
         .y_desc(&panel.y_label)
+        .y_label_formatter(&y_format)
         .label_style((FONT_FAMILY, 15))
         .axis_desc_style((FONT_FAMILY, 18))
         .light_line_style(RGBColor(238, 238, 238))
