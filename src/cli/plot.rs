@@ -21,6 +21,9 @@ pub struct PlotArgs {
     /// Only the samples up to this time (s).
     #[arg(long, value_name = "SECONDS")]
     to: Option<f64>,
+    /// Draw each run's centred moving mean over this many seconds instead of its samples.
+    #[arg(long, value_name = "SECONDS")]
+    smooth: Option<f64>,
 }
 
 /// Runs `chlmps plot`; returns the exit code (2 bad input, 1 the PNG could not be written).
@@ -28,6 +31,7 @@ pub fn plot_command(args: &PlotArgs) -> i32 {
     let window = TimeWindow {
         from: args.from,
         to: args.to,
+        smooth: args.smooth,
     };
     match plot_runs(&args.runs, &args.out, args.probe.as_deref(), window) {
         Ok(()) => {

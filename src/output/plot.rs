@@ -10,7 +10,9 @@
 //! the 0.5 to 99.5 percentiles of the runs' samples (and the whole analytical curve), padded
 //! by 5 %: the jets' pressure has isolated spikes of one sample that would otherwise flatten
 //! the rest; a sample outside the range is clipped at the panel's edge, never dropped from
-//! the statistics (those are in `summary.json`).
+//! the statistics (those are in `summary.json`). `--smooth SECONDS` draws each run's centred
+//! moving mean instead of its samples ([`moving_mean`], named in the legend), for the jets'
+//! noisy pressure; the analytical curve is never smoothed.
 //!
 //! Text: `plotters` draws it with a font it is given. Chosen: its `ab_glyph` feature (pure
 //! Rust rasteriser) with DejaVu Sans read at run time from Debian's `fonts-dejavu-core`
@@ -104,11 +106,44 @@ fn analytic_label(summary: &RunSummary, name: &str) -> String {
     }
 }
 
-/// The part of the runs to plot: `t` in `[from, to]` (each end open when `None`).
+/// The part of the runs to plot: `t` in `[from, to]` (each end open when `None`), and
+/// optionally, instead of the samples, their moving mean over `smooth` seconds.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct TimeWindow {
     pub from: Option<f64>,
     pub to: Option<f64>,
+    pub smooth: Option<f64>,
+}
+
+/// The centred moving mean of `values` over `width` seconds of `times` (ascending): sample
+/// `i` becomes the mean of the finite samples with `|t_j - t_i| <= width / 2`.
+pub fn moving_mean(times: &[f64], values: &[f64], width: f64) -> Vec<f64> {
+    let half = 0.5 * width;
+    let (mut low, mut high) = (0, 0);
+    let (mut sum, mut count) = (0.0, 0usize);
+    let mut out = Vec::with_capacity(values.len());
+    for &t in times {
+        while high < times.len() && times[high] <= t + half {
+            if values[high].is_finite() {
+                sum += values[high];
+                count += 1;
+            }
+            high += 1;
+        }
+        while times[low] < t - half {
+            if values[low].is_finite() {
+                sum -= values[low];
+                count -= 1;
+            }
+            low += 1;
+        }
+        out.push(if count > 0 {
+            sum / count as f64
+        } else {
+            f64::NAN
+        });
+    }
+    out
 }
 
 impl TimeWindow {
@@ -130,6 +165,11 @@ fn probe_panels(
         .filter_map(|t| t.times.last().copied())
         .fold(0.0, f64::max);
     let (from, to) = (window.from.unwrap_or(0.0), window.to.unwrap_or(end));
+    if let Some(width) = window.smooth.filter(|w| !(w.is_finite() && *w > 0.0)) {
+        return Err(PlotError::Input(format!(
+            "--smooth {width}: the averaging window must be a positive number of seconds"
+        )));
+    }
     if from.partial_cmp(&to) != Some(std::cmp::Ordering::Less) {
         return Err(PlotError::Input(format!(
             "the time window [{from}, {to}] s is empty (the runs end at {end} s)"
@@ -173,9 +213,16 @@ fn probe_panels(
                 }
                 Some(_) => {}
             }
+            let (label, values) = match window.smooth {
+                Some(width) => (
+                    format!("{label}, mean over {width} s"),
+                    moving_mean(&table.times, &probe.values, width),
+                ),
+                None => (label.clone(), probe.values.clone()),
+            };
             curves.push(Curve {
-                label: label.clone(),
-                points: zip_points(&table.times, &probe.values),
+                label,
+                points: zip_points(&table.times, &values),
                 style: CurveStyle::Run(curves.len()),
             });
             if analytic.is_none() {
@@ -237,10 +284,14 @@ pub fn plot_runs(
         .collect::<Result<Vec<_>, _>>()?;
     let diffusion = summaries.iter().filter(|s| s.is_diffusion()).count();
     if diffusion == summaries.len() {
-        if probe.is_some() || window.from.is_some() || window.to.is_some() {
+        if probe.is_some()
+            || window.from.is_some()
+            || window.to.is_some()
+            || window.smooth.is_some()
+        {
             return Err(PlotError::Input(
-                "--probe, --from, --to: diffusion runs are plotted as RMSE against L/D, not \
-                 against time"
+                "--probe, --from, --to, --smooth: diffusion runs are plotted as RMSE against \
+                 L/D, not against time"
                     .to_string(),
             ));
         }
@@ -265,4 +316,20 @@ pub fn plot_runs(
     let panels = probe_panels(&tables, &summaries, &labels, probe, window)?;
     ensure_font()?;
     draw_panels(out, &panels, probe_plot_size(panels.len()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::moving_mean;
+
+    #[test]
+    fn the_moving_mean_is_centred_and_skips_missing_samples() {
+        let times = [0.0, 1.0, 2.0, 3.0, 4.0];
+        let values = [0.0, 3.0, f64::NAN, 9.0, 12.0];
+        let mean = moving_mean(&times, &values, 2.0);
+        // Windows [-1,1], [0,2], [1,3], [2,4], [3,5]; the NaN at t = 2 is left out.
+        assert_eq!(mean, [1.5, 1.5, 6.0, 10.5, 10.5]);
+        assert_eq!(moving_mean(&times, &values, 0.1)[1], 3.0);
+        assert!(moving_mean(&times, &values, 0.1)[2].is_nan());
+    }
 }

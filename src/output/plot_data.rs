@@ -225,3 +225,87 @@ pub fn legend_labels(summaries: &[RunSummary], dirs: &[PathBuf]) -> Vec<String> 
         .map(|(label, dir)| format!("{label} ({})", dir.display()))
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn summary(case_name: &str, scheme: &str) -> RunSummary {
+        RunSummary {
+            path: PathBuf::from("summary.json"),
+            case_name: case_name.to_string(),
+            scheme: scheme.to_string(),
+            json: serde_json::Value::Null,
+        }
+    }
+
+    #[test]
+    fn the_laplacian_is_read_from_the_scheme_name() {
+        let laplacian = |scheme: &str| summary("c", scheme).laplacian();
+        assert_eq!(laplacian("MPS-HS-HL-ECS-GC").as_deref(), Some("HL"));
+        assert_eq!(laplacian("MPS-HS-CHL-ECS-GC").as_deref(), Some("CHL"));
+        assert_eq!(laplacian("MPS-CHL").as_deref(), Some("CHL"));
+        assert_eq!(laplacian("MPS-MPS-GC").as_deref(), Some("MPS"));
+        assert_eq!(
+            laplacian("MPS-HS-CHL-NO-EQ25-ECS-GC").as_deref(),
+            Some("CHL-NO-EQ25")
+        );
+        assert_eq!(laplacian("5-point finite differences"), None);
+    }
+
+    #[test]
+    fn legends_fall_back_until_the_runs_are_told_apart() {
+        let dirs = [PathBuf::from("a"), PathBuf::from("b")];
+        let hl_chl = [summary("tank", "MPS-HS-HL"), summary("tank", "MPS-HS-CHL")];
+        assert_eq!(legend_labels(&hl_chl, &dirs), ["HL", "CHL"]);
+        let two_cases = [summary("tank", "MPS-CHL"), summary("jet", "MPS-CHL")];
+        assert_eq!(
+            legend_labels(&two_cases, &dirs),
+            ["tank MPS-CHL", "jet MPS-CHL"]
+        );
+        let same = [summary("tank", "MPS-CHL"), summary("tank", "MPS-CHL")];
+        assert_eq!(
+            legend_labels(&same, &dirs),
+            ["tank MPS-CHL (a)", "tank MPS-CHL (b)"]
+        );
+    }
+
+    fn table(text: &str) -> Result<ProbeTable, PlotError> {
+        let dir = std::env::temp_dir().join(format!("chlmps-plot-data-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(format!("probes-{}.csv", text.len()));
+        std::fs::write(&path, text).unwrap();
+        let result = read_probe_table(&path);
+        let _ = std::fs::remove_file(&path);
+        result
+    }
+
+    #[test]
+    fn probes_csv_columns_go_to_their_probe() {
+        let t = table("time,A.pressure,A.analytic,B.pnd-ratio\n0.1,10,11,1.0\n0.2,12,13,0.99\n")
+            .unwrap();
+        assert_eq!(t.times, [0.1, 0.2]);
+        let a = t.probe("A").unwrap();
+        assert_eq!(
+            (a.quantity.as_str(), &a.values[..]),
+            ("pressure", &[10.0, 12.0][..])
+        );
+        assert_eq!(a.analytic.as_deref(), Some(&[11.0, 13.0][..]));
+        let b = t.probe("B").unwrap();
+        assert_eq!(
+            (b.values.as_slice(), b.analytic.is_none()),
+            (&[1.0, 0.99][..], true)
+        );
+    }
+
+    #[test]
+    fn malformed_probes_csv_is_named_with_line_and_column() {
+        let error = |text: &str| table(text).unwrap_err().to_string();
+        assert!(error("").contains("empty file"));
+        assert!(error("t,A.pressure\n1,2\n").contains("line 1: the first column must be `time`"));
+        assert!(error("time,A.analytic,A.pressure\n").contains("before the probe's own column"));
+        assert!(error("time,A.pressure\n").contains("no samples"));
+        assert!(error("time,A.pressure\n1,2\n3\n").contains("line 3: 1 values"));
+        assert!(error("time,A.pressure\n1,x\n").contains("line 2, column 2: `x` is not a number"));
+    }
+}

@@ -114,7 +114,7 @@ fn x_range(curves: &[Curve]) -> (f64, f64) {
 }
 
 /// Decimals that tell apart ticks about `span / 5` apart (one more than the step's first
-/// significant digit needs): 0 for a 200 Pa span, 7 for n/n0 varying by 5e-5.
+/// significant digit needs): 0 for a 200 Pa span, 3 for 0.45, 7 for n/n0 varying by 5e-5.
 fn tick_decimals(span: f64) -> usize {
     let step = span / 5.0;
     if !(step.is_finite() && step > 0.0) {
@@ -331,4 +331,39 @@ pub fn draw_diffusion_chart(out: &Path, summaries: &[RunSummary]) -> Result<(), 
     };
     draw().map_err(drawing_error(out))?;
     root.present().map_err(drawing_error(out))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tick_labels_have_the_decimals_their_range_needs() {
+        assert_eq!(tick_decimals(200.0), 0);
+        assert_eq!(tick_decimals(7000.0), 0);
+        assert_eq!(tick_decimals(0.45), 3);
+        assert_eq!(tick_decimals(4.5e-5), 7);
+        assert_eq!(tick_decimals(0.0), 2);
+    }
+
+    #[test]
+    fn a_single_spike_does_not_set_the_y_range_but_the_analytic_curve_does() {
+        let mut points: Vec<(f64, f64)> = (0..1000).map(|i| (i as f64, (i % 10) as f64)).collect();
+        points[500].1 = 1e6;
+        let run = Curve {
+            label: "run".into(),
+            points,
+            style: CurveStyle::Run(0),
+        };
+        let (low, high) = y_range(std::slice::from_ref(&run));
+        assert!(low < 0.0 && low > -1.0, "{low}");
+        assert!(high > 9.0 && high < 10.0, "{high}");
+        let analytic = Curve {
+            label: "analytic".into(),
+            points: vec![(0.0, 20.0), (999.0, 20.0)],
+            style: CurveStyle::Analytic,
+        };
+        let (_, high) = y_range(&[run, analytic]);
+        assert!(high > 20.0 && high < 22.0, "{high}");
+    }
 }
