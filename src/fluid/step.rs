@@ -155,6 +155,14 @@ impl ProjectionStep {
         &self.solver
     }
 
+    /// Makes the next step build a fresh preconditioner, as a run restarted here would: called
+    /// after every checkpoint, so that a run and its restart from that checkpoint take the same
+    /// steps bit for bit (the kept BoomerAMG hierarchy is not in the checkpoint; the neighbour
+    /// lists are exact whatever their history, see [`VerletNeighbours`]).
+    pub fn start_afresh_as_after_a_restart(&mut self) {
+        self.solver.rebuild_preconditioner();
+    }
+
     /// Advances `particles` from `time` to `time + dt`.
     pub fn step(
         &mut self,

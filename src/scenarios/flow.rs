@@ -463,6 +463,7 @@ pub fn run(
                     iterations,
                 )
             })?;
+            projection.start_afresh_as_after_a_restart();
             last_checkpoint = Some((path, step));
             last_checkpoint_wall = Instant::now();
         }
