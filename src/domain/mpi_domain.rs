@@ -138,14 +138,26 @@ impl MpiDomain {
     /// under [`Start::AllOnFirstRank`], everything on rank 0. Collective.
     pub fn distribute(&mut self, particles: &mut Particles, start: Start) {
         let size = self.counts.len();
-        let rank = self.rank();
-        self.slabs = match start {
+        let slabs = match start {
             Start::Balanced => {
                 let xs: Vec<f64> = particles.owned().map(|i| particles.position[i].x).collect();
                 quantile_cuts(&xs, &vec![1; xs.len()], size)
             }
             Start::AllOnFirstRank => Slabs::all_on_first(size),
         };
+        self.keep_slab(particles, slabs);
+        self.settled = if start == Start::Balanced {
+            imbalance(&self.counts)
+        } else {
+            1.0
+        };
+    }
+
+    /// Takes `slabs` and keeps this rank's slab of `particles` (all owned, no halo, the same
+    /// on every rank), sorted by global id; the counts of every rank. Collective.
+    fn keep_slab(&mut self, particles: &mut Particles, slabs: Slabs) {
+        let rank = self.rank();
+        self.slabs = slabs;
         let keep: Vec<bool> = particles
             .owned()
             .map(|i| self.slabs.owner(particles.position[i].x) == rank)
@@ -154,12 +166,7 @@ impl MpiDomain {
         sort_owned_by_id(particles);
         self.counts = all_gather_counts(&self.comm, particles.n_owned);
         self.initial_counts = self.counts.clone();
-        self.settled = if start == Start::Balanced {
-            imbalance(&self.counts)
-        } else {
-            1.0
-        };
-        self.halo = Plan::empty(size);
+        self.halo = Plan::empty(self.counts.len());
     }
 
     /// The slab cuts and the imbalance right after the last balance (for a checkpoint).
@@ -177,18 +184,8 @@ impl MpiDomain {
             self.counts.len(),
             "cuts for another rank count"
         );
-        let rank = self.rank();
-        self.slabs = Slabs::from_cuts(cuts.to_vec());
-        let keep: Vec<bool> = particles
-            .owned()
-            .map(|i| self.slabs.owner(particles.position[i].x) == rank)
-            .collect();
-        particles.retain_owned(|i| keep[i]);
-        sort_owned_by_id(particles);
-        self.counts = all_gather_counts(&self.comm, particles.n_owned);
-        self.initial_counts = self.counts.clone();
+        self.keep_slab(particles, Slabs::from_cuts(cuts.to_vec()));
         self.settled = settled;
-        self.halo = Plan::empty(self.counts.len());
     }
 
     /// Sends the owned particles outside this rank's slab to their owners and appends the
