@@ -75,6 +75,19 @@ struct ReuseState {
     rebuild_requested: bool,
     /// Preconditioner builds so far.
     builds: usize,
+    /// The iteration limit of the options, restored for solves with a fresh preconditioner.
+    options_max_iterations: Option<ffi::PetscInt>,
+}
+
+/// The iteration limit of a solve with a kept preconditioner: `4 (fresh + extra)`, at least
+/// `fresh + extra + 10`, where `fresh` is the count of the solve right after the last
+/// rebuild. A kept hierarchy that no longer fits the matrix (a dam break's surface changes
+/// fast) would otherwise let GMRES grind on for hundreds of iterations (766 measured, 22 s,
+/// at 10^5 particles) before the next step rebuilds it; capped, the solve stops with
+/// DIVERGED_ITS and the step solves again with a rebuilt one (src/fluid/step.rs).
+fn reuse_iteration_cap(fresh: i32, extra: i32) -> ffi::PetscInt {
+    let budget = fresh + extra;
+    (4 * budget).max(budget + 10) as ffi::PetscInt
 }
 
 /// A KSP bound to one options prefix (e.g. `ppe_` for `-ppe_ksp_type`).
@@ -217,7 +230,18 @@ impl Solver {
         if !reuse.reusing {
             reuse.builds += 1;
         }
-        let flag = if reuse.reusing {
+        let max_iterations = match (
+            reuse.reusing,
+            reuse.extra_iterations,
+            reuse.fresh_iterations,
+        ) {
+            (true, Some(extra), Some(fresh)) => Some(reuse_iteration_cap(fresh, extra)),
+            _ => reuse.options_max_iterations,
+        };
+        if let Some(max_iterations) = max_iterations {
+            self.set_max_iterations(max_iterations)?;
+        }
+        let flag = if self.reuse.reusing {
             ffi::PETSC_TRUE
         } else {
             ffi::PETSC_FALSE
@@ -334,6 +358,24 @@ impl Solver {
             ffi::PCHYPREGetType(pc, &mut hypre_name)
         })?;
         Ok(format!("hypre/{}", from_c(hypre_name)))
+    }
+
+    /// Sets the iteration limit, keeping the tolerances (the first call records the limit
+    /// the options gave, which later calls restore).
+    fn set_max_iterations(&mut self, max_iterations: ffi::PetscInt) -> Result<()> {
+        let (mut rtol, mut atol, mut dtol, mut current) = (0.0, 0.0, 0.0, 0);
+        // SAFETY: valid KSP and out-pointers.
+        check("KSPGetTolerances", unsafe {
+            ffi::KSPGetTolerances(self.raw, &mut rtol, &mut atol, &mut dtol, &mut current)
+        })?;
+        self.reuse.options_max_iterations.get_or_insert(current);
+        if current == max_iterations {
+            return Ok(());
+        }
+        // SAFETY: valid KSP.
+        check("KSPSetTolerances", unsafe {
+            ffi::KSPSetTolerances(self.raw, rtol, atol, dtol, max_iterations)
+        })
     }
 
     /// The relative tolerance in use, after the options were read.
