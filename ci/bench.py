@@ -52,7 +52,7 @@ COLUMN_WIDTH = 0.146  # a, as cases/dambreak.toml
 # (N = a/d0, max steps, timed steps): the warm-up is max - timed steps.
 DAM_SIZES = [(22, 80, 50), (71, 40, 25), (224, 12, 8), (707, 5, 3)]
 SMALL_SIZE_LIMIT = 71  # sizes up to this are repeated (medians of --repeats runs)
-PHASES = ["neighbours", "pnd_and_surface", "explicit", "assembly", "solve",
+PHASES = ["neighbours", "pnd_and_surface", "explicit", "assembly", "ksp_setup", "solve",
           "gradient_and_update", "halo_and_migration", "output"]
 TARGETS = {"step_over_proxy": 2.0, "slope": 1.1, "bytes_per_particle": 2048.0,
            "speed_up_1e5": 1.8}
@@ -278,12 +278,16 @@ def plots(results):
 
 
 def main_jet():
-    """`ci/bench --jet`: the jet's strong and weak scaling only (ci/bench_jet.py)."""
+    """`ci/bench --jet`: the jet's strong and weak scaling only (ci/bench_jet.py);
+    `--jet --render`: only rewrites the tables from bench/jet_scaling.json."""
     import bench_jet
-    result = bench_jet.bench_jet()
-    result["date"] = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
-    result["machine"] = machine()
-    (OUT / "jet_scaling.json").write_text(json.dumps(result, indent=2) + "\n")
+    if "--render" in sys.argv:
+        result = json.loads((OUT / "jet_scaling.json").read_text())
+    else:
+        result = bench_jet.bench_jet()
+        result["date"] = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+        result["machine"] = machine()
+        (OUT / "jet_scaling.json").write_text(json.dumps(result, indent=2) + "\n")
     content = (f"Measured {result['date']} on {result['machine']} by `ci/bench --jet`"
                f" ({result['wall_time_s'] / 60:.1f} min).\n\n" + bench_jet.markdown(result))
     (OUT / "jet_scaling.md").write_text(bench_jet.markdown(result, images="") + "\n")
@@ -401,8 +405,8 @@ def to_markdown(r, images="bench/"):
     s = f["speed_up_1e5"]
     lines.append(f"| 2-rank speed-up ({s['at']}) | {s['value']:.2f} | >= {s['target']:g}"
                  f" | {met(s['met'])} |")
-    lines += ["", "Phases, mean ms per timed step (1 rank; `solve` is KSP set-up and solve"
-              " together):", "",
+    lines += ["", "Phases, mean ms per timed step (1 rank; `ksp_setup` is KSPSetUp, the BoomerAMG"
+              " hierarchy when it is rebuilt; `solve` the Krylov iterations):", "",
               "| N | " + " | ".join(PHASES) + " |", "|---:|" + "---:|" * len(PHASES)]
     for row in (x for x in r["dam_break"] if x["ranks"] == 1):
         cells = [f"{1e3 * row['phases_per_step_s'].get(p, 0.0):.2f}" for p in PHASES]

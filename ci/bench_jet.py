@@ -154,21 +154,28 @@ def markdown(result, images="bench/"):
         f"| weak | {1e3 * w['d0']:.2f} mm | 1 | {w['particles']} | {1e3 * w['median_step_s']:.1f}"
         f" | {w['particle_steps_per_s_per_core']:.3g} | {w['ksp_iterations_median']:g} | - |"
         f" {weak['efficiency']:.2f} (work per core, vs 2.5 mm on 2) |")
-    lines += ["", "Phases, ms per timed step (share of the step):", "",
+    lines += ["", "Phases, mean ms per timed step (share of their sum; the means include the"
+              " steps that rebuilt the BoomerAMG hierarchy, the step time above is the median):",
+              "",
               "| ranks | " + " | ".join(PHASES) + " |", "|---:|" + "---:|" * len(PHASES)]
     for run in strong:
-        total = run["median_step_s"]
-        cells = [f"{1e3 * run['phases_per_step_s'].get(p, 0.0):.1f}"
-                 f" ({100 * run['phases_per_step_s'].get(p, 0.0) / total:.0f} %)" for p in PHASES]
+        total = sum(run["phases_per_step_s"].get(p, 0.0) for p in PHASES)
+        cells = [f"{1e3 * run['phases_per_step_s'][p]:.1f}"
+                 f" ({100 * run['phases_per_step_s'][p] / total:.0f} %)"
+                 if p in run["phases_per_step_s"] else "-" for p in PHASES]
         lines.append(f"| {run['ranks']} | " + " | ".join(cells) + " |")
-    slowest = max(PHASES, key=lambda p: two["phases_per_step_s"].get(p, 0.0))
+    # What each phase loses against a perfect split of its 1-rank time over 2 ranks.
+    loss = {p: two["phases_per_step_s"].get(p, 0.0) - one["phases_per_step_s"].get(p, 0.0) / 2
+            for p in PHASES}
+    holding_back = sorted(loss, key=loss.get, reverse=True)[:2]
     per_phase = {p: one["phases_per_step_s"].get(p, 0.0) / two["phases_per_step_s"].get(p, 1e-12)
                  for p in PHASES if one["phases_per_step_s"].get(p, 0.0) > 0}
     verdict = ("met" if speed_up >= 1.8 else "not met")
     lines += ["", f"Strong-scaling target (issue 6: speed-up >= 1.8 at 2 ranks): **{verdict}**"
               f" ({speed_up:.2f}). Speed-up per phase: "
               + ", ".join(f"{p} {v:.2f}" for p, v in per_phase.items())
-              + f". Largest 2-rank time: {slowest}.", "",
+              + ". What holds it back (ms per step lost against half the 1-rank time): "
+              + ", ".join(f"{p} {1e3 * loss[p]:.1f}" for p in holding_back) + ".", "",
               f"![jet scaling]({images}jet_scaling.png)"]
     return "\n".join(lines)
 

@@ -17,7 +17,8 @@ changed (the binary or a case file).
 
 Usage: ci/tables.py [--check] [--full] [NAME ...]  (default: every table with markers in README.md)
   --check   regenerate, but only report whether README.md is up to date (exit 1 if not)
-  --full    also the slow runs: table1's d0 = 2.5 mm rows (off by default, and so in README.md;
+  --full    also the slow runs: table1's d0 = 2.5 mm rows and the jets-fine table (off by
+            default, and so in README.md;
             --check compares against the default tables unless given --full too)
 """
 
@@ -118,6 +119,7 @@ TABLES = {
     "scheme-study": tank_tables.scheme_study,
     "stabilisers": tank_tables.stabilisers,
     "jets": jet_tables.jets,
+    "jets-fine": jet_tables.jets_fine,
 }
 FLAGS = ("--check", "--full")
 
@@ -127,6 +129,7 @@ MARKERS = re.compile(r"<!-- table:([a-z0-9-]+) -->\n.*?<!-- /table:\1 -->", re.D
 def main(argv):
     check = "--check" in argv
     tank_tables.FULL = "--full" in argv
+    jet_tables.FULL = tank_tables.FULL
     flags = [a for a in argv if a.startswith("-")]
     if any(f not in FLAGS for f in flags):
         sys.exit(f"ci/tables: unknown option {', '.join(f for f in flags if f not in FLAGS)}; "

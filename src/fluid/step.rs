@@ -424,7 +424,11 @@ impl ProjectionStep {
         solution.set_local(&buffers.initial_guess)?;
         let solver = &mut self.solver;
         let initial_guess = &buffers.initial_guess;
-        let report = phases.time("solve", || -> petsc::Result<SolveReport> {
+        // Timed in two phases: `ksp_setup` (KSPSetUp: the BoomerAMG hierarchy when it is
+        // rebuilt) and `solve` (the rest: operator, Krylov iterations, and the first attempt
+        // when a kept hierarchy failed and the solve was retried).
+        let solve_started = std::time::Instant::now();
+        let report = (|| -> petsc::Result<SolveReport> {
             solver.set_operator(&system.matrix)?;
             match solver.solve(&system.rhs, &mut solution) {
                 // a preconditioner kept from an earlier step may fail where a fresh one
@@ -437,7 +441,13 @@ impl ProjectionStep {
                 }
                 result => result,
             }
-        })?;
+        })()?;
+        let setup_seconds = report.setup_seconds;
+        phases.add("ksp_setup", setup_seconds);
+        phases.add(
+            "solve",
+            solve_started.elapsed().as_secs_f64() - setup_seconds,
+        );
         let values = solution.to_local_vec()?;
         for p in particles.pressure[..n_owned].iter_mut() {
             *p = 0.0;

@@ -54,6 +54,9 @@ pub struct SolveReport {
     /// Whether this solve applied a preconditioner built for an earlier operator
     /// ([`Solver::enable_preconditioner_reuse`]).
     pub preconditioner_reused: bool,
+    /// Wall seconds of `KSPSetUp` before the solve (the BoomerAMG hierarchy when it is
+    /// built; next to nothing when it is kept).
+    pub setup_seconds: f64,
 }
 
 /// The iterations a reused preconditioner may cost beyond those of the solve right after its
@@ -279,6 +282,10 @@ impl Solver {
         let mut iterations: ffi::PetscInt = 0;
         let mut residual_norm = 0.0;
         let mut reason_text: *const std::os::raw::c_char = std::ptr::null();
+        let setup_started = std::time::Instant::now();
+        // SAFETY: valid KSP with operators set.
+        check("KSPSetUp", unsafe { ffi::KSPSetUp(self.raw) })?;
+        let setup_seconds = setup_started.elapsed().as_secs_f64();
         // SAFETY: valid KSP and Vecs; out-pointers are valid.
         unsafe {
             check(
@@ -325,6 +332,7 @@ impl Solver {
             reason: reason_name,
             reason_code: reason,
             preconditioner_reused,
+            setup_seconds,
         })
     }
 
