@@ -153,35 +153,10 @@ fn exponential_regular_start_chl() {
     assert_quiet(&run_tank("exponential.toml", "chl", true), "§4.2 CHL", 50.0);
 }
 
-/// A run that blows up (here: dt far beyond any stable step) stops every rank at the same step
-/// with exit 4, names the step and the reason, dumps every rank's particles, and leaves no
-/// summary.json.
-#[test]
-fn a_blown_up_run_stops_every_rank_with_a_dump() {
-    let text = case_with("hydrostatic.toml", "chl", true)
-        .replace("d0 = 0.005", "d0 = 0.01")
-        .replace("dt_max = 1e-4", "dt_max = 5e-3")
-        .replace("end = 0.5", "end = 1.0");
-    assert!(text.contains("dt_max = 5e-3"));
-    let dir = scratch_dir("blow-up");
-    let case = write_case(&dir, "case.toml", &text);
-    let out = dir.join("out");
-    let out_str = out.display().to_string();
-    let finished = common::mpirun(
-        2,
-        &["run", &case, "--out", &out_str, "--quiet"],
-        Duration::from_secs(300),
-    );
-    assert!(!finished.timed_out, "{}", finished.describe());
-    assert_eq!(finished.code, Some(4), "{}", finished.describe());
-    assert!(finished.stderr.contains("step "), "{}", finished.describe());
-    assert!(
-        finished.stderr.contains("left through") || finished.stderr.contains("non-finite"),
-        "{}",
-        finished.describe()
-    );
-    for rank in 0..2 {
-        let dumps = std::fs::read_dir(&out)
+/// Every rank of a blown-up run wrote one dump and nothing wrote a summary.
+fn assert_dumped_without_summary(out: &std::path::Path, ranks: usize) {
+    for rank in 0..ranks {
+        let dumps = std::fs::read_dir(out)
             .expect("out dir")
             .filter_map(Result::ok)
             .filter(|e| {
@@ -192,4 +167,65 @@ fn a_blown_up_run_stops_every_rank_with_a_dump() {
         assert_eq!(dumps, 1, "rank {rank} should have written one dump");
     }
     assert!(!out.join("summary.json").exists());
+}
+
+fn run_to_failure(name: &str, text: &str) -> (common::Finished, std::path::PathBuf) {
+    let dir = scratch_dir(name);
+    let case = write_case(&dir, "case.toml", text);
+    let out = dir.join("out");
+    let out_str = out.display().to_string();
+    let finished = common::mpirun(
+        2,
+        &["run", &case, "--out", &out_str, "--quiet"],
+        Duration::from_secs(300),
+    );
+    assert!(!finished.timed_out, "{}", finished.describe());
+    assert_eq!(finished.code, Some(4), "{}", finished.describe());
+    assert!(finished.stderr.contains("step "), "{}", finished.describe());
+    (finished, out)
+}
+
+/// A run that blows up (here: dt far beyond any stable step) stops every rank at the same step
+/// with exit 4, names the step and the reason, dumps every rank's particles, and leaves no
+/// summary.json.
+#[test]
+fn a_blown_up_run_stops_every_rank_with_a_dump() {
+    let text = case_with("hydrostatic.toml", "chl", true)
+        .replace("d0 = 0.005", "d0 = 0.01")
+        .replace("dt_max = 1e-4", "dt_max = 5e-3")
+        .replace("end = 0.5", "end = 1.0");
+    assert!(text.contains("dt_max = 5e-3"));
+    let (finished, out) = run_to_failure("blow-up", &text);
+    assert!(
+        ["left through", "non-finite", "time step (eq. 28) fell"]
+            .iter()
+            .any(|reason| finished.stderr.contains(reason)),
+        "{}",
+        finished.describe()
+    );
+    assert_dumped_without_summary(&out, 2);
+}
+
+/// A run whose eq. 28 step collapses (as under speeds a thousand times the flow's; here the
+/// jet's inflow at U = 1.32 m/s with kappa = 0.01 and dt_max = 1 s: kappa d0 / U = 7.6e-5 s
+/// < 1e-3 dt_max) stops at once like any blow-up, instead of creeping on with ever smaller
+/// steps.
+#[test]
+fn a_collapsing_time_step_stops_the_run_as_a_blow_up() {
+    let path = common::repo_root().join("cases").join("jet-coarse.toml");
+    let text = std::fs::read_to_string(path).expect("read case");
+    let edited = text
+        .replace("dt_max = 2e-4", "dt_max = 1.0")
+        .replace("courant = 0.2", "courant = 0.01");
+    assert!(edited.contains("dt_max = 1.0") && edited.contains("courant = 0.01"));
+    let (finished, out) = run_to_failure("dt-collapse", &edited);
+    assert!(
+        finished.stderr.contains("step 1,")
+            && finished
+                .stderr
+                .contains("time step (eq. 28) fell to 7.576e-5 s"),
+        "{}",
+        finished.describe()
+    );
+    assert_dumped_without_summary(&out, 2);
 }

@@ -160,6 +160,11 @@ fn save_checkpoint(
     Ok(path.display().to_string())
 }
 
+/// The fraction of `dt_max` below which a Courant-limited time step (eq. 28) counts as a
+/// blow-up: `kappa d0 / u_max < 1e-3 dt_max` (at d0 = 2.5 mm and dt_max = 2e-5 s, speeds above
+/// 25 m/s in a tank whose water moves at centimetres per second).
+const DT_COLLAPSE_FRACTION: f64 = 1e-3;
+
 /// The first owned fluid particle that left through a wall, and the wall.
 fn escaped(
     case: &Case,
@@ -302,8 +307,20 @@ pub fn run(
                 .fold(0.0, f64::max),
         );
         state.max_speed = state.max_speed.max(max_speed);
-        let dt = projection.model.time_step(max_speed).min(time.end - t);
-        let report = projection.step(comm, &mut particles, &mut domain, t, dt, phases);
+        let courant_dt = projection.model.time_step(max_speed);
+        let dt = courant_dt.min(time.end - t);
+        // A time step that eq. 28 has cut to a thousandth of dt_max means particle speeds a
+        // thousand times the flow's: a blow-up in progress (left alone, dt falls to 1e-25 s
+        // and the run never ends). Stop it like any other blow-up, before the step.
+        let collapsed = courant_dt < DT_COLLAPSE_FRACTION * projection.model.dt_max;
+        let report = if collapsed {
+            Err(StepFailure::NonFinite(format!(
+                "the time step (eq. 28) fell to {courant_dt:.3e} s, below {DT_COLLAPSE_FRACTION:e} \
+                 dt_max: the largest particle speed is {max_speed:.3e} m/s"
+            )))
+        } else {
+            projection.step(comm, &mut particles, &mut domain, t, dt, phases)
+        };
         state.step = step;
         let failure = match report {
             Ok(report) => {
