@@ -148,9 +148,6 @@ def main(argv):
         sys.exit(f"ci/tables: README.md has no markers for {', '.join(missing)}")
     selected = names or present
     generated = {}
-    for name in selected:
-        print(f"ci/tables: {name}", file=sys.stderr)
-        generated[name] = TABLES[name]()
 
     def replace(match):
         name = match.group(1)
@@ -158,15 +155,21 @@ def main(argv):
             return match.group(0)
         return f"<!-- table:{name} -->\n{generated[name]}<!-- /table:{name} -->"
 
-    updated = MARKERS.sub(replace, text)
+    for name in selected:
+        print(f"ci/tables: {name}", file=sys.stderr)
+        generated[name] = TABLES[name]()
+        if not check:
+            # each table lands as soon as it is made, into the README as it is now (read
+            # afresh: a long --full run neither loses the tables made before an interruption
+            # nor overwrites edits made to the prose meanwhile)
+            README.write_text(MARKERS.sub(replace, README.read_text()))
+            print(f"ci/tables: updated {name} in README.md", file=sys.stderr)
     if check:
-        if updated != text:
+        if MARKERS.sub(replace, text) != text:
             print("ci/tables: README.md is out of date; run ci/tables", file=sys.stderr)
             return 1
         print("ci/tables: README.md is up to date", file=sys.stderr)
         return 0
-    README.write_text(updated)
-    print(f"ci/tables: updated {', '.join(selected)} in README.md", file=sys.stderr)
     return 0
 
 

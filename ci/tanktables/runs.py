@@ -80,6 +80,11 @@ def drop_shifting(text):
     return _one(text, r"^\[scheme\.shifting\].*\n(?:(?!\[).*\n)*", "", "`[scheme.shifting]`")
 
 
+def drop_collision(text):
+    """Removes the [scheme.collision] table (its header and the comment lines under it)."""
+    return _one(text, r"^\[scheme\.collision\].*\n(?:#.*\n)*", "", "`[scheme.collision]`")
+
+
 # ---- cached runs -----------------------------------------------------------------------------
 
 _binary_hash = None

@@ -21,12 +21,14 @@ STABILISERS = {
     "neighbour criterion": runs.drop_neighbour_criterion,
     "lattice normalisation": lambda text: runs.set_normalisation(text, "none"),
     "shifting": runs.drop_shifting,
+    "collisions": runs.drop_collision,
 }
 STABILISER_SETS = [
-    ("all three (the case file)", ()),
+    ("all four (the case file)", ()),
     ("no neighbour criterion", ("neighbour criterion",)),
     ("no lattice normalisation", ("lattice normalisation",)),
     ("no shifting", ("shifting",)),
+    ("no collisions", ("collisions",)),
     ("none", tuple(STABILISERS)),
 ]
 # PND at B, as Fig. 4 compares it: max over the run, max after the start transient, mean
@@ -186,6 +188,8 @@ def stabilisers():
               "paper's text): the neighbour criterion `surface_neighbour_ratio = 0.85` (free "
               "surface also needs fewer than 0.85 N0 neighbours; off: line removed), "
               "`laplacian_normalisation = \"lattice\"` (off: `\"none\"`, the paper's operator "
-              "scale) and `[scheme.shifting]` (Fickian shifting; off: table removed). "
+              "scale), `[scheme.shifting]` (Fickian shifting; off: table removed) and "
+              "`[scheme.collision]` (Koshizuka & Oka, 0.8 d0, restitution 0.2; off: table "
+              "removed). "
               + settings_note()]
     return "\n".join(lines) + "\n"
