@@ -20,6 +20,7 @@ import hashlib
 import json
 import os
 import re
+import statistics
 import subprocess
 import sys
 import time
@@ -171,9 +172,34 @@ def derived(outcome, cache):
         if deviations:  # tanks only: the jets have no probe B
             outcome["pnd_after_transient"] = {"max": max(deviations),
                                               "mean": sum(deviations) / len(deviations)}
+    if outcome["status"] == "done" and "steady_spread" not in outcome:
+        outcome["steady_spread"] = steady_spread(outcome, cache)
     if not cache.exists() or json.loads(cache.read_text()) != outcome:
         store(outcome, cache)
     return outcome
+
+
+def steady_spread(outcome, cache):
+    """For each probe with a steady window (the jets): the robust noise of its samples in that
+    window, 1.4826 x the median absolute deviation from their median (the standard deviation
+    of normal noise, blind to a few outliers), their median, and the largest sample."""
+    windows = {p["name"]: p["steady"] for p in outcome["summary"]["results"].get("probes", [])
+               if p.get("steady")}
+    if not windows:
+        return {}
+    series = ROOT / outcome["run_dir"] / "probes.csv"
+    if not series.exists():
+        fail(f"{outcome['label']}: {series} is gone; delete {cache} to rerun")
+    spread = {}
+    for name, window in windows.items():
+        with series.open() as f:
+            values = sorted(float(r[f"{name}.pressure"]) for r in csv.DictReader(f)
+                            if window["window_start"] <= float(r["time"]) <= window["window_end"])
+        median = statistics.median(values)
+        deviation = statistics.median(abs(v - median) for v in values)
+        spread[name] = {"median": median, "robust_noise": 1.4826 * deviation,
+                        "largest": values[-1], "samples": len(values)}
+    return spread
 
 
 # ---- reading an outcome ----------------------------------------------------------------------

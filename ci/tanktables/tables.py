@@ -64,7 +64,7 @@ def pnd(value):
 
 
 def ratio(numerator, denominator):
-    return f"{numerator / denominator:.3g}" if denominator else "-"
+    return f"{numerator / denominator:#.3g}" if denominator else "-"
 
 
 def figure_cells(result, columns):
