@@ -190,11 +190,13 @@ fn run_to_failure(name: &str, text: &str) -> (common::Finished, std::path::PathB
 /// summary.json.
 #[test]
 fn a_blown_up_run_stops_every_rank_with_a_dump() {
+    // without collisions: with them this tank survives even dt = 5e-3 s for 1 s
     let text = case_with("hydrostatic.toml", "chl", true)
         .replace("d0 = 0.005", "d0 = 0.01")
         .replace("dt_max = 1e-4", "dt_max = 5e-3")
-        .replace("end = 0.5", "end = 1.0");
-    assert!(text.contains("dt_max = 5e-3"));
+        .replace("end = 0.5", "end = 1.0")
+        .replace("\n[scheme.collision]", "\n# [scheme.collision]");
+    assert!(text.contains("dt_max = 5e-3") && text.contains("# [scheme.collision]"));
     let (finished, out) = run_to_failure("blow-up", &text);
     assert!(
         ["left through", "non-finite", "time step (eq. 28) fell"]
