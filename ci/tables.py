@@ -120,6 +120,7 @@ TABLES = {
     "stabilisers": tank_tables.stabilisers,
     "jets": jet_tables.jets,
     "jets-fine": jet_tables.jets_fine,
+    "jets-noise": jet_tables.jets_noise,
 }
 FLAGS = ("--check", "--full")
 

@@ -174,7 +174,10 @@ def derived(outcome, cache):
                                               "mean": sum(deviations) / len(deviations)}
     if outcome["status"] == "blew-up" and outcome["reason"].startswith(ANOTHER_RANK):
         outcome["reason"] = reason_from_other_rank(outcome)
-    if outcome["status"] == "done" and "steady_spread" not in outcome:
+    spread = outcome.get("steady_spread", {})
+    if outcome["status"] == "done" and any("moving_mean_scatter" not in v
+                                           for v in spread.values()) or (
+            outcome["status"] == "done" and "steady_spread" not in outcome):
         outcome["steady_spread"] = steady_spread(outcome, cache)
     if not cache.exists() or json.loads(cache.read_text()) != outcome:
         store(outcome, cache)
@@ -211,12 +214,23 @@ def steady_spread(outcome, cache):
     spread = {}
     for name, window in windows.items():
         with series.open() as f:
-            values = sorted(float(r[f"{name}.pressure"]) for r in csv.DictReader(f)
-                            if window["window_start"] <= float(r["time"]) <= window["window_end"])
+            rows = [(float(r["time"]), float(r[f"{name}.pressure"])) for r in csv.DictReader(f)
+                    if window["window_start"] <= float(r["time"]) <= window["window_end"]]
+        series_values = [v for _, v in rows]
+        values = sorted(series_values)
         median = statistics.median(values)
         deviation = statistics.median(abs(v - median) for v in values)
+        # the scatter of 10 ms moving means: what is left of the noise once it is averaged
+        # over 10 ms (50 steps at dt = 2e-4 s)
+        step = (rows[-1][0] - rows[0][0]) / max(len(rows) - 1, 1)
+        width = max(1, round(0.01 / step)) if step > 0 else 1
+        sums = [0.0]
+        for v in series_values:
+            sums.append(sums[-1] + v)
+        means = [(sums[k + width] - sums[k]) / width for k in range(len(series_values) - width + 1)]
         spread[name] = {"median": median, "robust_noise": 1.4826 * deviation,
-                        "largest": values[-1], "samples": len(values)}
+                        "largest": values[-1], "samples": len(values),
+                        "moving_mean_scatter": statistics.pstdev(means) if len(means) > 1 else 0.0}
     return spread
 
 
