@@ -203,6 +203,14 @@ def figures(dam, proxy):
     return out
 
 
+def save_figure(fig, name):
+    """Lays `fig` out, writes it to OUT / name at 110 dpi and closes it."""
+    import matplotlib.pyplot as plt
+    fig.tight_layout()
+    fig.savefig(OUT / name, dpi=110)
+    plt.close(fig)
+
+
 def plots(results):
     try:
         import matplotlib
@@ -230,9 +238,7 @@ def plots(results):
     ax.set_title(f"chlmps dam break, {results['date']}")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(OUT / "step_cost.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, "step_cost.png")
     made.append("step_cost.png")
 
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
@@ -247,9 +253,7 @@ def plots(results):
     ax.set_ylabel("microseconds per particle-step")
     ax.set_title("phase breakdown per step")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(OUT / "phases.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, "phases.png")
     made.append("phases.png")
 
     fig, (left, right) = plt.subplots(1, 2, figsize=(9.6, 4.0))
@@ -270,9 +274,7 @@ def plots(results):
     right.grid(alpha=0.3)
     right.legend(fontsize=8)
     fig.suptitle("dam break, column a x 2a, tank 4a")
-    fig.tight_layout()
-    fig.savefig(OUT / "dambreak_front.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, "dambreak_front.png")
     made.append("dambreak_front.png")
     return made
 

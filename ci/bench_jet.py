@@ -32,7 +32,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench import OUT, PHASES, WORK, case_text, run_case  # noqa: E402
+from bench import OUT, PHASES, WORK, case_text, run_case, save_figure  # noqa: E402
 
 DEVELOPED_TIME = 0.45  # s (the jet arrives at D/U = 0.38 s)
 TIMED_STEPS = 30
@@ -124,9 +124,7 @@ def plot(result):
     right.set_ylabel("speed-up")
     right.set_title("scaling of the step (median)")
     right.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(OUT / "jet_scaling.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, "jet_scaling.png")
 
 
 def markdown(result, images="bench/"):

@@ -174,10 +174,9 @@ def derived(outcome, cache):
                                               "mean": sum(deviations) / len(deviations)}
     if outcome["status"] == "blew-up" and outcome["reason"].startswith(ANOTHER_RANK):
         outcome["reason"] = reason_from_other_rank(outcome)
-    spread = outcome.get("steady_spread", {})
-    if outcome["status"] == "done" and any("moving_mean_scatter" not in v
-                                           for v in spread.values()) or (
-            outcome["status"] == "done" and "steady_spread" not in outcome):
+    spread = outcome.get("steady_spread")
+    stale = spread is None or any("moving_mean_scatter" not in v for v in spread.values())
+    if outcome["status"] == "done" and stale:
         outcome["steady_spread"] = steady_spread(outcome, cache)
     if not cache.exists() or json.loads(cache.read_text()) != outcome:
         store(outcome, cache)
@@ -211,11 +210,12 @@ def steady_spread(outcome, cache):
     series = ROOT / outcome["run_dir"] / "probes.csv"
     if not series.exists():
         fail(f"{outcome['label']}: {series} is gone; delete {cache} to rerun")
+    with series.open() as f:
+        records = list(csv.DictReader(f))
     spread = {}
     for name, window in windows.items():
-        with series.open() as f:
-            rows = [(float(r["time"]), float(r[f"{name}.pressure"])) for r in csv.DictReader(f)
-                    if window["window_start"] <= float(r["time"]) <= window["window_end"]]
+        rows = [(float(r["time"]), float(r[f"{name}.pressure"])) for r in records
+                if window["window_start"] <= float(r["time"]) <= window["window_end"]]
         series_values = [v for _, v in rows]
         values = sorted(series_values)
         median = statistics.median(values)
