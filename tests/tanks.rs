@@ -5,8 +5,8 @@
 //!
 //! Both starts: the regular lattice and the paper's irregular one (uniform +-0.05 d0, seed
 //! 2015), with the case files' stabilisers (neighbour-count surface criterion, lattice-normalised
-//! Laplacian, particle shifting, collisions; README, "Numerical choices"). And the tank at rest: d0 = 5 mm, 0.5 s, the
-//! pressure at A within 2 % of rho g h.
+//! Laplacian, particle shifting, collisions; README, "Numerical choices"). And the tank at
+//! rest: d0 = 5 mm, 0.5 s, the pressure at A within 2 % of rho g h.
 
 mod common;
 
