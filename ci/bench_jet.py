@@ -88,6 +88,10 @@ def timed(d0, tag, ranks, checkpoint, start_step):
         "median_step_s": step, "runs_median_step_s": per_step,
         "particle_steps_per_s_per_core": r["particles"] / step / ranks,
         "ksp_iterations_median": timing["ksp_iterations_median"],
+        # BoomerAMG hierarchies built over the restart's steps (warm-up and timed): the
+        # hierarchy is kept only while the PPE's rows stay the same (src/petsc/ksp.rs)
+        "preconditioner_builds": chosen["solver"]["preconditioner_builds"],
+        "steps_run": WARM_UP_STEPS + TIMED_STEPS,
         "phases_per_step_s": timing["phases_per_step"],
         "particles_per_rank": r["domain"]["particles_per_rank"],
         "halo_per_rank": r["domain"]["halo_per_rank"],
@@ -127,6 +131,10 @@ def plot(result):
     save_figure(fig, "jet_scaling.png")
 
 
+def builds(run):
+    return f"{run['preconditioner_builds']} / {run['steps_run']}"
+
+
 def markdown(result, images="bench/"):
     strong, weak = result["strong"], result["weak"]
     one, two = strong
@@ -137,8 +145,8 @@ def markdown(result, images="bench/"):
         f" {WARM_UP_STEPS} warm-up + {TIMED_STEPS} timed steps, median step:",
         "",
         "| run | d0 | ranks | particles (per rank) | ms / step | particle-steps / s / core"
-        " | KSP its | speed-up | efficiency |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+        " | KSP its | BoomerAMG builds / steps | speed-up | efficiency |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for run, label in ((one, "strong"), (two, "strong")):
         s = one["median_step_s"] / run["median_step_s"]
@@ -146,11 +154,12 @@ def markdown(result, images="bench/"):
             f"| {label} | {1e3 * run['d0']:.2f} mm | {run['ranks']} | {run['particles']}"
             f" ({', '.join(str(c) for c in run['particles_per_rank'])})"
             f" | {1e3 * run['median_step_s']:.1f} | {run['particle_steps_per_s_per_core']:.3g}"
-            f" | {run['ksp_iterations_median']:g} | {s:.2f} | {s / run['ranks']:.2f} |")
+            f" | {run['ksp_iterations_median']:g} | {builds(run)} | {s:.2f} | {s / run['ranks']:.2f} |")
     w = weak["one_rank"]
     lines.append(
         f"| weak | {1e3 * w['d0']:.2f} mm | 1 | {w['particles']} | {1e3 * w['median_step_s']:.1f}"
-        f" | {w['particle_steps_per_s_per_core']:.3g} | {w['ksp_iterations_median']:g} | - |"
+        f" | {w['particle_steps_per_s_per_core']:.3g} | {w['ksp_iterations_median']:g}"
+        f" | {builds(w)} | - |"
         f" {weak['efficiency']:.2f} (work per core, vs 2.5 mm on 2) |")
     lines += ["", "Phases, mean ms per timed step (share of their sum; the means include the"
               " steps that rebuilt the BoomerAMG hierarchy, the step time above is the median):",
