@@ -91,7 +91,6 @@ def timed(d0, tag, ranks, checkpoint, start_step):
         # BoomerAMG hierarchies built over the restart's steps (warm-up and timed): the
         # hierarchy is kept only while the PPE's rows stay the same (src/petsc/ksp.rs)
         "preconditioner_builds": chosen["solver"]["preconditioner_builds"],
-        "steps_run": WARM_UP_STEPS + TIMED_STEPS,
         "phases_per_step_s": timing["phases_per_step"],
         "particles_per_rank": r["domain"]["particles_per_rank"],
         "halo_per_rank": r["domain"]["halo_per_rank"],
@@ -132,7 +131,8 @@ def plot(result):
 
 
 def builds(run):
-    return f"{run['preconditioner_builds']} / {run['steps_run']}"
+    """BoomerAMG builds over all the steps of the restart (warm-up and timed)."""
+    return f"{run['preconditioner_builds']} / {run['warm_up_steps'] + run['timed_steps']}"
 
 
 def markdown(result, images="bench/"):
