@@ -119,6 +119,7 @@ TABLES = {
     "table1": tank_tables.table1,
     "scheme-study": tank_tables.scheme_study,
     "stabilisers": tank_tables.stabilisers,
+    "wall-model": tank_tables.wall_model,
     "jets": jet_tables.jets,
     "jets-fine": jet_tables.jets_fine,
     "jets-noise": jet_tables.jets_noise,

@@ -281,6 +281,62 @@ fn start_on_rank_zero_is_balanced_within_a_few_steps() {
     }
 }
 
+/// Dummy particles at the pressure of their nearest wall particle (`dummy_pressure =
+/// "nearest-wall"`), on a disordered hydrostatic tank: the same state on 1 and 2 ranks (the
+/// dummies' stand-in columns cross the cut through the bottom wall), and every dummy carries
+/// its nearest wall particle's pressure plus rho g (y_w - y_d), to rounding.
+#[test]
+fn dummies_at_the_wall_pressure_agree_on_one_and_two_ranks() {
+    let dir = scratch_dir("distribution-dummies-at-wall-pressure");
+    let case = short_case(&dir, "hydrostatic", "chl", true);
+    let text = std::fs::read_to_string(&case).expect("read case");
+    let text = text.replacen(
+        "gradient = \"gc\"",
+        "gradient = \"gc\"\ndummy_pressure = \"nearest-wall\"",
+        1,
+    );
+    assert!(
+        text.contains("dummy_pressure"),
+        "no gradient line in {case}"
+    );
+    let case = write_case(&dir, "dummies.toml", &text);
+    let one = run(&case, &dir, 1, &[]);
+    let two = run(&case, &dir, 2, &[]);
+    assert_same_state(&one, &two, TANK_PARTICLES);
+    let states = final_state(&two);
+    let walls: Vec<&State> = states
+        .iter()
+        .filter(|(_, s)| s.kind == "Wall")
+        .map(|(_, s)| s)
+        .collect();
+    let largest = states
+        .values()
+        .map(|s| s.pressure.abs())
+        .fold(0.0, f64::max);
+    let mut dummies = 0;
+    for (id, dummy) in states.iter().filter(|(_, s)| s.kind == "Dummy") {
+        let distance = |w: &State| (w.x - dummy.x).hypot(w.y - dummy.y);
+        let nearest = walls
+            .iter()
+            .min_by(|a, b| distance(a).total_cmp(&distance(b)))
+            .expect("walls");
+        if distance(nearest) > 2.4 * 0.01 {
+            continue; // no wall particle within re: takes no part
+        }
+        let expected = nearest.pressure + 1000.0 * 9.81 * (nearest.y - dummy.y);
+        assert!(
+            (dummy.pressure - expected).abs() <= 1e-9 * largest.max(1.0),
+            "dummy {id} at ({}, {}): p = {}, its wall particle's {} + hydrostatic = {expected}",
+            dummy.x,
+            dummy.y,
+            dummy.pressure,
+            nearest.pressure
+        );
+        dummies += 1;
+    }
+    assert!(dummies > 100, "only {dummies} dummies checked");
+}
+
 /// §4.5 diffusion, L/D = 10 and 100, CHL: the backward-Euler march to steady state on 1, 2 and
 /// (L/D = 100) 3 ranks gives the same phi at every node (the pressure column of
 /// `final-state.csv`), and the decomposition splits the nodes.

@@ -97,6 +97,35 @@ fn hydrostatic_tank_holds_rho_g_h_at_d0_5mm() {
     );
 }
 
+/// The wall model with the dummy particles at their nearest wall particle's pressure plus the
+/// hydrostatic difference (`dummy_pressure = "nearest-wall"`): the tank at rest still holds
+/// rho g h at A (a wrong offset moves the bottom rows' pressure by rho g d0 per layer).
+#[test]
+fn hydrostatic_tank_holds_rho_g_h_with_dummies_at_the_wall_pressure() {
+    let text = case_with("hydrostatic.toml", "chl", true).replacen(
+        "gradient = \"gc\"",
+        "gradient = \"gc\"\ndummy_pressure = \"nearest-wall\"",
+        1,
+    );
+    assert!(text.contains("dummy_pressure"));
+    let dir = scratch_dir("hydrostatic-dummies-at-wall-pressure");
+    let case = write_case(&dir, "case.toml", &text);
+    let out = dir.join("out").display().to_string();
+    let finished = chlmps(&["run", &case, "--out", &out, "--quiet"], LIMIT);
+    assert_eq!(finished.code, Some(0), "{}", finished.describe());
+    let summary = read_summary(std::path::Path::new(&out));
+    assert_eq!(
+        summary["results"]["all_inside"], true,
+        "a particle crossed a wall"
+    );
+    let mean = probe(&summary, "A")["mean_last_window"].as_f64().unwrap();
+    let exact = 1000.0 * 9.81 * 0.1;
+    assert!(
+        ((mean - exact) / exact).abs() < 0.01,
+        "p(A) over the last 0.1 s = {mean} Pa, rho g h = {exact} Pa"
+    );
+}
+
 #[test]
 fn sinusoidal_irregular_start_hl() {
     assert_quiet(

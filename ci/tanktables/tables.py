@@ -35,6 +35,9 @@ STABILISER_SETS = [
 PND_COLUMNS = ["pnd_max", "pnd_max_after", "pnd_mean"]
 PND_HEADER = ("max \\|n/n0 - 1\\| at B | max after t = 0.01 s | mean \\|n/n0 - 1\\| at B")
 FULL = False   # set by ci/tables.py --full: also the slow 2.5 mm rows of table1
+# The wall model: dummy particles at the pressure of their nearest wall particle (plus the
+# hydrostatic difference), in the Laplacian and the gradient (src/fluid/dummies.rs)
+DUMMIES_AT_WALL_PRESSURE = (r'^gradient = "gc"', 'gradient = "gc"\ndummy_pressure = "nearest-wall"')
 
 
 def variant(case_path, laplacian, d0_mm=None, off=()):
@@ -47,10 +50,14 @@ def variant(case_path, laplacian, d0_mm=None, off=()):
     return text
 
 
-def outcome(case_path, laplacian, d0_mm=10, off=()):
+def outcome(case_path, laplacian, d0_mm=10, off=(), dummies_at_wall_pressure=False):
     stem = case_path.rsplit("/", 1)[-1].removesuffix(".toml")
     label = "-".join([stem, laplacian, f"d{d0_mm:g}mm", *(f"no-{n.split()[0]}" for n in off)])
-    return runs.run(variant(case_path, laplacian, d0_mm, off), label)
+    text = variant(case_path, laplacian, d0_mm, off)
+    if dummies_at_wall_pressure:
+        text = runs._one(text, *DUMMIES_AT_WALL_PRESSURE, '`gradient = "gc"`')
+        label += "-dummies-at-wall-pressure"
+    return runs.run(text, label)
 
 
 # ---- formatting ------------------------------------------------------------------------------
@@ -192,4 +199,32 @@ def stabilisers():
               "`[scheme.collision]` (Koshizuka & Oka, 0.8 d0, restitution 0.2; off: table "
               "removed). "
               + settings_note()]
+    return "\n".join(lines) + "\n"
+
+
+def wall_model():
+    """The dummies without pressure (the case files) against dummies at the pressure of their
+    nearest wall particle: §4.2 irregular at 10 and 5 mm, §4.1 regular at 10 mm, HL and CHL."""
+    columns = ["rmse", "rmse_after", *PND_COLUMNS, "max_speed"]
+    lines = [
+        "| test, start | d0 (mm) | dummy particles | scheme | RMSE at A, whole run (Pa) "
+        f"| after t = 0.01 s (Pa) | {PND_HEADER} | max speed (m/s) |",
+        "|---|---:|---|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    results = []
+    for case_path, test, d0 in ((IRREGULAR, "§4.2, irregular", 10), (IRREGULAR, "§4.2, irregular", 5),
+                                (REGULAR, "§4.1, regular", 10)):
+        for at_wall, name in ((False, "PND and C_i only (the case file)"),
+                              (True, "at the nearest wall particle's pressure")):
+            for scheme in ("hl", "chl"):
+                result = outcome(case_path, scheme, d0, dummies_at_wall_pressure=at_wall)
+                results.append(result)
+                lines.append(row([test, f"{d0:g}", name, scheme.upper(),
+                                  *figure_cells(result, columns)]))
+    lines += blow_up_notes(results)
+    lines += ["", f"`{IRREGULAR}` and `{REGULAR}` with their stabilisers, 0.4 s; the dummy "
+              "particles (the two outer wall layers) as the case files have them (in the PND and "
+              "C_i only) or with `dummy_pressure = \"nearest-wall\"` (the pressure of the nearest "
+              "wall particle plus rho g_d . (r_d - r_w), in the Laplacian and the gradient; "
+              "src/fluid/dummies.rs). " + settings_note()]
     return "\n".join(lines) + "\n"

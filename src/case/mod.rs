@@ -48,8 +48,8 @@ pub use physics::{
 };
 pub use schema::{
     Case, CaseInfo, Collision, CorrectionSupport, Disorder, DisorderDirection,
-    DisorderDistribution, GradientScheme, Initial, LaplacianNormalisation, Output, Particles,
-    Petsc, Probe, ProbeQuantity, ProbeSampling, Scheme, Shifting, TimeControl, TimeMode,
+    DisorderDistribution, DummyPressure, GradientScheme, Initial, LaplacianNormalisation, Output,
+    Particles, Petsc, Probe, ProbeQuantity, ProbeSampling, Scheme, Shifting, TimeControl, TimeMode,
     WallSurface,
 };
 pub use validate::FieldProblem;

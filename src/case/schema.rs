@@ -125,6 +125,19 @@ pub enum WallSurface {
     DryOnly,
 }
 
+/// What the dummy particles (the outer wall layers) carry (see [`Scheme::dummy_pressure`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DummyPressure {
+    /// No pressure: dummies count in the PND (and in C_i, by `correction_support`) only.
+    None,
+    /// The pressure of the nearest wall particle: dummies also take part in the Laplacian
+    /// (as that wall particle's unknown) and in the gradient, so the rows and gradients next
+    /// to a wall see a full support with a zero normal pressure gradient across the wall
+    /// layers (a mirror, Neumann-like wall).
+    NearestWall,
+}
+
 /// `[scheme]`: the method's options. The defaults are MPS-HS-CHL-ECS-GC.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -158,6 +171,10 @@ pub struct Scheme {
     /// `"dry-only"` (also no fluid or inflow particle within re; a dry wall patch keeps its
     /// p = 0 anchor). The paper is silent. Default: `"same-as-fluid"`.
     pub wall_surface: WallSurface,
+    /// What dummy particles carry: `"none"` (they count in the PND and C_i only; method.md)
+    /// or `"nearest-wall"` (the pressure of the nearest wall particle, in the Laplacian and
+    /// the gradient). The paper is silent. Default: `"none"`.
+    pub dummy_pressure: DummyPressure,
     /// Particle collision stabiliser. Default: none (off); `[scheme.collision]` turns it on.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub collision: Option<Collision>,
@@ -180,6 +197,7 @@ impl Default for Scheme {
             correction_support: CorrectionSupport::WithDummies,
             gradient_skips_surface_walls: true,
             wall_surface: WallSurface::SameAsFluid,
+            dummy_pressure: DummyPressure::None,
             collision: None,
             shifting: None,
         }

@@ -6,7 +6,8 @@ use super::error::Num;
 use super::geometry::{Geometry, InflowPressure, InflowRows, JetGeometry};
 use super::physics::Gravity;
 use super::schema::{
-    Case, DisorderDirection, DisorderDistribution, GradientScheme, TimeMode, WallSurface,
+    Case, DisorderDirection, DisorderDistribution, DummyPressure, GradientScheme, TimeMode,
+    WallSurface,
 };
 use crate::operators::LaplacianScheme;
 
@@ -166,6 +167,9 @@ impl Case {
         }
         if scheme.wall_surface == WallSurface::DryOnly {
             text.push_str(" (walls only where dry)");
+        }
+        if scheme.dummy_pressure == DummyPressure::NearestWall {
+            text.push_str(", dummies at the nearest wall particle's pressure");
         }
         text.push_str(&format!(
             ", C_i support {}",

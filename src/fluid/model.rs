@@ -3,7 +3,7 @@
 
 use super::shifting::Shifting;
 use crate::case::{
-    Case, CorrectionSupport, Geometry, GradientScheme, Gravity, InflowPressure,
+    Case, CorrectionSupport, DummyPressure, Geometry, GradientScheme, Gravity, InflowPressure,
     LaplacianNormalisation, WallSurface,
 };
 use crate::kernel::Wendland;
@@ -34,6 +34,7 @@ pub struct FluidModel {
     pub correction_support: CorrectionSupport,
     pub gradient_skips_surface_walls: bool,
     pub wall_surface: WallSurface,
+    pub dummy_pressure: DummyPressure,
     /// How a jet's inflow particles are held (`Solved` for every other geometry).
     pub inflow_pressure: InflowPressure,
     /// `(distance, restitution)` of the collision stabiliser, if on.
@@ -84,6 +85,7 @@ impl FluidModel {
             correction_support: scheme.correction_support,
             gradient_skips_surface_walls: scheme.gradient_skips_surface_walls,
             wall_surface: scheme.wall_surface,
+            dummy_pressure: scheme.dummy_pressure,
             inflow_pressure: match &case.geometry {
                 Geometry::Jet(jet) => jet.inflow_pressure,
                 _ => InflowPressure::Solved,

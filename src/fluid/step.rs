@@ -17,15 +17,17 @@
 //! wall particle is flagged only where no fluid or inflow particle is within re). Dummy
 //! particles (the outer wall layers) count in the PND and, with `correction_support =
 //! with-dummies`, in C_i, but are neither unknowns nor Laplacian neighbours, and are left out
-//! of the gradient. Wall and dummy particles do not move. Inflow particles move at their own
+//! of the gradient, unless `dummy_pressure = "nearest-wall"` gives them the pressure of their
+//! nearest wall particle ([`super::dummies`]). Wall and dummy particles do not move. Inflow particles move at their own
 //! velocity and are unknowns like fluid, or, with the jet's `inflow_pressure = "zero"`,
 //! Dirichlet rows (p = 0) counted with the surface.
 
 use super::collision::apply_collisions;
+use super::dummies::DummyMirrors;
 use super::model::FluidModel;
 use super::shifting::ShiftReport;
 use super::sources::ppe_source;
-use crate::case::{CorrectionSupport, GradientScheme, InflowPressure, WallSurface};
+use crate::case::{CorrectionSupport, DummyPressure, GradientScheme, InflowPressure, WallSurface};
 use crate::domain::Domain;
 use crate::neighbours::{NeighbourList, VerletNeighbours};
 use crate::operators::gradient::{gc_gradient, mps_gradient, MpsReference};
@@ -95,6 +97,7 @@ struct StepBuffers {
     initial_guess: Vec<f64>,
     rows: RowScratch,
     collisions: Vec<(usize, Vector)>,
+    dummies: DummyMirrors,
 }
 
 /// The projection solver of a run: the model, the buffers and the pressure KSP.
@@ -193,7 +196,7 @@ impl ProjectionStep {
         self.find_neighbours(particles, phases)?;
         let surface_particles = phases.time("pnd_and_surface", || self.pnd_and_surface(particles));
         let (ksp, unknowns, corrective_fallbacks) =
-            self.solve_pressure(comm, particles, domain, dt, phases)?;
+            self.solve_pressure(comm, particles, domain, time, dt, phases)?;
         let gradient_fallbacks = phases.time("gradient_and_update", || self.correct(particles, dt));
         if let Some((distance, restitution)) = self.model.collision {
             // the collisions read the neighbours' corrected motion: halo copies too
@@ -372,6 +375,7 @@ impl ProjectionStep {
         comm: &SimpleCommunicator,
         particles: &mut Particles,
         domain: &mut dyn Domain,
+        time: f64,
         dt: f64,
         phases: &mut PhaseTimes,
     ) -> Result<(SolveReport, usize, usize), StepFailure> {
@@ -401,6 +405,20 @@ impl ProjectionStep {
             }
         }
         domain.refresh_halo_rows(particles, &mut buffers.global_row);
+        let dummies_stand_in = model.dummy_pressure == DummyPressure::NearestWall;
+        if dummies_stand_in {
+            buffers.dummies.find(particles, &buffers.neighbours);
+            let g = model.gravity.acceleration(time);
+            buffers.dummies.assign_roles(
+                particles,
+                domain,
+                &buffers.global_row,
+                model.density,
+                Vector::new(g[0], g[1]),
+                &mut buffers.in_laplacian,
+                &mut buffers.dirichlet,
+            );
+        }
         // Sources (HS + ECS) and the initial guess (the previous pressure).
         buffers.rhs_base.clear();
         buffers.initial_guess.clear();
@@ -424,6 +442,7 @@ impl ProjectionStep {
             global_row: &buffers.global_row,
             in_laplacian: &buffers.in_laplacian,
             dirichlet_value: &buffers.dirichlet,
+            stand_in_column: dummies_stand_in.then(|| buffers.dummies.stand_in_columns()),
         };
         let system = assemble_system(
             comm,
@@ -487,6 +506,9 @@ impl ProjectionStep {
             for (flag, value) in self.buffers.surface.iter_mut().zip(&surface) {
                 *flag = *value > 0.5;
             }
+            if dummies_stand_in {
+                self.buffers.dummies.copy_pressures(particles, domain);
+            }
         });
         Ok((report, unknowns, corrective_fallbacks))
     }
@@ -544,7 +566,13 @@ impl ProjectionStep {
         let include = |j: usize| match kinds[j] {
             ParticleKind::Fluid | ParticleKind::Inflow => true,
             ParticleKind::Wall => !(model.gradient_skips_surface_walls && surface[j]),
-            ParticleKind::Dummy | ParticleKind::Dirichlet => false,
+            ParticleKind::Dummy => {
+                model.dummy_pressure == DummyPressure::NearestWall
+                    && buffers
+                        .dummies
+                        .in_gradient(j, model.gradient_skips_surface_walls)
+            }
+            ParticleKind::Dirichlet => false,
         };
         let mut fallbacks = 0;
         let mut corrections: Vec<(usize, Vector)> = Vec::new();

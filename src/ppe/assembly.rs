@@ -11,6 +11,12 @@
 //! with p = 0, the fixed boundary of the diffusion test) move to the right-hand side, so the
 //! unknown-unknown block of a symmetric Laplacian stays symmetric.
 //!
+//! A neighbour j that is not an unknown may stand in for another particle's unknown
+//! (`ParticleRoles::stand_in_column`: a dummy particle carrying the pressure of its nearest
+//! wall particle), its value `x_c + phi_j` (`phi_j` its Dirichlet value, as an offset): `-a_ij`
+//! goes to column c and `a_ij phi_j` to the right-hand side; entries of one column are summed,
+//! and a neighbour standing in for row i itself leaves `a_ij phi_j` alone.
+//!
 //! Preallocation counts, for each owned row, the columns owned by this rank (diagonal block,
 //! the row itself included) and the columns owned by other ranks (off-diagonal block).
 
@@ -29,6 +35,23 @@ pub struct ParticleRoles<'a> {
     pub in_laplacian: &'a [bool],
     /// The fixed value of each non-unknown particle that takes part (0 for a free surface).
     pub dirichlet_value: &'a [f64],
+    /// For particles that take part without being unknowns themselves, the unknown each stands
+    /// for, its Dirichlet value then an offset on that unknown (`None`: none, the Dirichlet
+    /// value alone). `None` for the whole slice: no stand-ins.
+    pub stand_in_column: Option<&'a [Option<Index>]>,
+}
+
+impl ParticleRoles<'_> {
+    /// The column of neighbour j in a row: its own unknown, the unknown it stands in for, or
+    /// none (a Dirichlet value).
+    #[inline]
+    fn column(&self, j: usize) -> Option<Index> {
+        match (self.global_row[j], self.stand_in_column) {
+            (Some(row), _) => Some(row),
+            (None, Some(stand_in)) => stand_in[j],
+            (None, None) => None,
+        }
+    }
 }
 
 /// Buffers reused from row to row (no allocation per particle).
@@ -86,15 +109,39 @@ pub fn assemble_system(
     let mut off_diagonal_counts = Vec::with_capacity(row_particles.len());
     for &i in &row_particles {
         let (mut diagonal, mut off_diagonal): (Index, Index) = (1, 0);
-        for &j in neighbours.of(i) {
-            let j = j as usize;
-            if !roles.in_laplacian[j] {
-                continue;
+        if roles.stand_in_column.is_some() {
+            // stand-ins may repeat a column (or name the row itself): count distinct ones
+            let row = roles.global_row[i].expect("rows are unknown particles");
+            scratch.columns.clear();
+            scratch.columns.extend(
+                neighbours
+                    .of(i)
+                    .iter()
+                    .map(|&j| j as usize)
+                    .filter(|&j| roles.in_laplacian[j])
+                    .filter_map(|j| roles.column(j))
+                    .filter(|&column| column != row),
+            );
+            scratch.columns.sort_unstable();
+            scratch.columns.dedup();
+            for &column in &scratch.columns {
+                if owns(column) {
+                    diagonal += 1;
+                } else {
+                    off_diagonal += 1;
+                }
             }
-            match roles.global_row[j] {
-                Some(column) if owns(column) => diagonal += 1,
-                Some(_) => off_diagonal += 1,
-                None => {}
+        } else {
+            for &j in neighbours.of(i) {
+                let j = j as usize;
+                if !roles.in_laplacian[j] {
+                    continue;
+                }
+                match roles.global_row[j] {
+                    Some(column) if owns(column) => diagonal += 1,
+                    Some(_) => off_diagonal += 1,
+                    None => {}
+                }
             }
         }
         diagonal_counts.push(diagonal);
@@ -137,18 +184,28 @@ pub fn assemble_system(
             }
             match roles.global_row[j] {
                 Some(column) => scratch.entries.push((column, -a_ij)),
-                None => rhs_values[k] += a_ij * roles.dirichlet_value[j],
+                None => {
+                    rhs_values[k] += a_ij * roles.dirichlet_value[j];
+                    if let Some(column) = roles.column(j) {
+                        scratch.entries.push((column, -a_ij));
+                    }
+                }
             }
         }
         // Columns in increasing order (the diagonal comes first, halo columns after the owned
-        // ones): with the whole row in one call and exact preallocation, that is the
-        // `promise_sorted_full_rows` contract. The stored matrix is the same either way.
+        // ones), each once: with the whole row in one call and exact preallocation, that is
+        // the `promise_sorted_full_rows` contract. The stored matrix is the same either way.
+        // (Without stand-ins no column repeats and nothing is summed.)
         scratch.entries.sort_unstable_by_key(|&(column, _)| column);
         scratch.columns.clear();
         scratch.values.clear();
         for &(column, value) in &scratch.entries {
-            scratch.columns.push(column);
-            scratch.values.push(value);
+            if scratch.columns.last() == Some(&column) {
+                *scratch.values.last_mut().expect("a value per column") += value;
+            } else {
+                scratch.columns.push(column);
+                scratch.values.push(value);
+            }
         }
         matrix.set_row(row, &scratch.columns, &scratch.values)?;
     }

@@ -280,6 +280,7 @@ pub fn run(
         global_row: &roles.global_row,
         in_laplacian: &roles.in_laplacian,
         dirichlet_value: &roles.dirichlet_value,
+        stand_in_column: None,
     };
     let rows: Vec<usize> = particles
         .owned()
