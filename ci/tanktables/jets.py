@@ -267,12 +267,14 @@ def jets_seeds():
 # The variants of the noise study that change what the jets need or how the inflow is held,
 # at the paper's d0 = 2.5 mm (`ci/tables jets-fine-noise --full`; as shipped is jets-fine's).
 FINE_NOISE_CASE = "cases/perturbed-jet.toml"
-FINE_NOISE_VARIANTS = [PMIN_NO_COLLISIONS, INFLOW_ZERO, INFLOW_ZERO_PMIN, RECYCLED]
+FINE_NOISE_VARIANTS = [PMIN_NO_COLLISIONS, INFLOW_ZERO, INFLOW_ZERO_PMIN, RECYCLED,
+                       (DUMMIES_AT_WALL_LABEL, [DUMMIES_AT_WALL])]
 
 
 def jets_fine_noise():
     """§4.4 at d0 = 2.5 mm, HL and CHL, without collisions (mps-pmin), with the inflow at
-    p = 0 and with its rows recycled (`ci/tables jets-fine-noise --full`)."""
+    p = 0, with its rows recycled and with the dummies at the wall particles' pressure
+    (`ci/tables jets-fine-noise --full`)."""
     if not FULL:
         return "Not run (`ci/tables jets-fine-noise --full`).\n"
     lines = _noise_rows(FINE_NOISE_CASE, FINE_NOISE_VARIANTS, d0=0.0025)
