@@ -557,7 +557,7 @@ impl ProjectionStep {
     /// `u^{k+1} = u* - (dt/rho) <grad p>`, `r^{k+1} = r* + dt (u^{k+1} - u*)` for the owned
     /// fluid particles. The gradient's neighbours: fluid, inflow and wall particles, without
     /// surface-flagged walls when `gradient_skips_surface_walls` (method.md: they bend the
-    /// fit at the corners), never dummies. Returns the GC fallbacks to the MPS gradient.
+    /// fit at the corners), dummies only as mirrors (`dummy_pressure`). Returns the GC fallbacks.
     fn correct(&mut self, particles: &mut Particles, dt: f64) -> usize {
         let model = &self.model;
         let buffers = &self.buffers;
