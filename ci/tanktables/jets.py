@@ -116,7 +116,7 @@ INFLOW_ZERO = ("inflow held at p = 0", INFLOW_AT_ZERO)
 RECYCLED = ("inflow rows recycled (the disorder fed in throughout)",
             [(r"^dummy_layers = 2 ", 'inflow_rows = "recycled"\ndummy_layers = 2 ')])
 # Dummy particles at the pressure of their nearest wall particle (src/fluid/dummies.rs).
-DUMMIES_AT_WALL = (r'^gradient = "gc"', 'gradient = "gc"\ndummy_pressure = "nearest-wall"')
+DUMMIES_AT_WALL = runs.DUMMIES_AT_WALL_PRESSURE
 DUMMIES_AT_WALL_LABEL = "dummies at the nearest wall particle's pressure"
 INFLOW_ZERO_PMIN = ("inflow held at p = 0, no collisions, `mps-pmin` gradient",
                     INFLOW_AT_ZERO + [NO_COLLISIONS, PMIN_GRADIENT])

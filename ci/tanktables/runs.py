@@ -82,6 +82,16 @@ def drop_shifting(text):
     return _one(text, r"^\[scheme\.shifting\].*\n(?:(?!\[).*\n)*", "", "`[scheme.shifting]`")
 
 
+# The mirror wall: dummy particles at the pressure of their nearest wall particle (plus the
+# hydrostatic difference), in the Laplacian and the gradient (src/fluid/dummies.rs); as a line
+# edit (pattern, replacement) for the tables that take lists of them
+DUMMIES_AT_WALL_PRESSURE = (r'^gradient = "gc"', 'gradient = "gc"\ndummy_pressure = "nearest-wall"')
+
+
+def set_dummies_at_wall_pressure(text):
+    return _one(text, *DUMMIES_AT_WALL_PRESSURE, '`gradient = "gc"`')
+
+
 def drop_collision(text):
     """Removes the [scheme.collision] table (its header and the comment lines under it)."""
     return _one(text, r"^\[scheme\.collision\].*\n(?:#.*\n)*", "", "`[scheme.collision]`")

@@ -35,9 +35,6 @@ STABILISER_SETS = [
 PND_COLUMNS = ["pnd_max", "pnd_max_after", "pnd_mean"]
 PND_HEADER = ("max \\|n/n0 - 1\\| at B | max after t = 0.01 s | mean \\|n/n0 - 1\\| at B")
 FULL = False   # set by ci/tables.py --full: also the slow 2.5 mm rows of table1
-# The wall model: dummy particles at the pressure of their nearest wall particle (plus the
-# hydrostatic difference), in the Laplacian and the gradient (src/fluid/dummies.rs)
-DUMMIES_AT_WALL_PRESSURE = (r'^gradient = "gc"', 'gradient = "gc"\ndummy_pressure = "nearest-wall"')
 
 
 def variant(case_path, laplacian, d0_mm=None, off=()):
@@ -55,7 +52,7 @@ def outcome(case_path, laplacian, d0_mm=10, off=(), dummies_at_wall_pressure=Fal
     label = "-".join([stem, laplacian, f"d{d0_mm:g}mm", *(f"no-{n.split()[0]}" for n in off)])
     text = variant(case_path, laplacian, d0_mm, off)
     if dummies_at_wall_pressure:
-        text = runs._one(text, *DUMMIES_AT_WALL_PRESSURE, '`gradient = "gc"`')
+        text = runs.set_dummies_at_wall_pressure(text)
         label += "-dummies-at-wall-pressure"
     return runs.run(text, label)
 
