@@ -31,6 +31,7 @@ from pathlib import Path
 
 from tanktables import impact as impact_tables
 from tanktables import jets as jet_tables
+from tanktables import noise_scale as noise_scale_tables
 from tanktables import tables as tank_tables
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -126,6 +127,7 @@ TABLES = {
     "jets-fine-noise": jet_tables.jets_fine_noise,
     "jets-seeds": jet_tables.jets_seeds,
     "jets-fine-seeds": jet_tables.jets_fine_seeds,
+    "noise-scale": noise_scale_tables.noise_scale,
     "jets-impact": impact_tables.jets_impact,
 }
 FLAGS = ("--check", "--full")
