@@ -88,7 +88,7 @@ def noise_scale():
     reference = None
     for label, scheme, edits, key in CONFIGURATIONS:
         c = scales[key]
-        noises, steadies, blown = [], [], 0
+        noises, steadies, blown = [], [], []
         for seed in jets.SEEDS:
             text = runs.set_laplacian(runs.case_text(jets.NOISE_CASE), scheme)
             text = runs._one(text, r"seed = 2015", f"seed = {seed}", "`seed = 2015`")
@@ -96,18 +96,19 @@ def noise_scale():
                 text = runs._one(text, pattern, replacement, f"`{pattern}`")
             outcome = runs.run(text, f"noise-scale-{seed}-{key}-{scheme}")
             if outcome["status"] != "done":
-                blown += 1
+                blown.append(outcome["time"])
                 continue
             probe = next(p for p in outcome["summary"]["results"]["probes"] if p.get("steady"))
             noises.append(probe["steady"]["noise"])
             steadies.append(probe["steady"]["steady_value"])
         if not noises:
-            lines.append(f"| {label} | {c:.3f} | | blew up in every seed | | | |")
+            lines.append(f"| {label} | {c:.3f} | | blew up in every seed, at t = "
+                         f"{min(blown):.3f}-{max(blown):.3f} s | | | |")
             continue
         mean = sum(noises) / len(noises)
         if reference is None:
             reference = (c, mean)   # HL, the first row
-        per_seed = ", ".join(f"{n:.0f}" for n in noises) + (f" ({blown} blew up)" if blown else "")
+        per_seed = ", ".join(f"{n:.0f}" for n in noises) + (f" ({len(blown)} blew up)" if blown else "")
         lines.append(
             f"| {label} | {c:.3f} | {predicted_noise(c) / predicted_noise(reference[0]):.2f} "
             f"| {mean:.0f} | {mean / reference[1]:.2f} | {per_seed} "
