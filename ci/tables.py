@@ -18,8 +18,8 @@ changed (the binary or a case file).
 Usage: ci/tables.py [--check] [--full] [NAME ...]  (default: every table with markers in README.md)
   --check   regenerate, but only report whether README.md is up to date (exit 1 if not)
   --full    also the slow runs: table1's d0 = 2.5 mm rows and the jets-fine, jets-fine-noise,
-            jets-fine-seeds and jets-impact tables (off by default; --check compares against the default
-            tables unless given --full too)
+            jets-fine-seeds and jets-impact tables (off by default; --check compares against
+            the default tables unless given --full too)
 """
 
 import json

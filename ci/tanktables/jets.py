@@ -216,7 +216,9 @@ SEED_VARIANTS = [
 ]
 
 
-def _seed_run(case, d0, scheme, seed, tag, edits):
+def seed_outcome(case, d0, scheme, seed, tag, edits):
+    """The (cached) outcome of `case` with `scheme`'s Laplacian, the perturbation's seed
+    `seed`, `d0` (None: the case's) and the line `edits`; `tag` names the run."""
     text = runs.set_laplacian(runs.case_text(case), scheme)
     if d0 is not None:
         text = runs.set_d0(text, d0)
@@ -224,7 +226,12 @@ def _seed_run(case, d0, scheme, seed, tag, edits):
     for pattern, replacement in edits:
         text = runs._one(text, pattern, replacement, f"`{pattern}`")
     prefix = "seeds" if d0 is None else f"seeds-d0-{d0}"
-    outcome = runs.run(text, f"{prefix}-{seed}-{tag}-{scheme}")
+    return runs.run(text, f"{prefix}-{seed}-{tag}-{scheme}")
+
+
+def _seed_run(case, d0, scheme, seed, tag, edits):
+    """(noise, robust noise) at D of `seed_outcome`, None for a run that blew up."""
+    outcome = seed_outcome(case, d0, scheme, seed, tag, edits)
     if outcome["status"] != "done":
         return None
     probe = next(p for p in outcome["summary"]["results"]["probes"] if p.get("steady"))

@@ -99,11 +99,7 @@ def noise_scale():
         c = scales[key]
         noises, steadies, blown = [], [], []
         for seed in jets.SEEDS:
-            text = runs.set_laplacian(runs.case_text(jets.NOISE_CASE), scheme)
-            text = runs._one(text, r"seed = 2015", f"seed = {seed}", "`seed = 2015`")
-            for pattern, replacement in edits:
-                text = runs._one(text, pattern, replacement, f"`{pattern}`")
-            outcome = runs.run(text, f"noise-scale-{seed}-{key}-{scheme}")
+            outcome = jets.seed_outcome(jets.NOISE_CASE, None, scheme, seed, key, edits)
             if outcome["status"] != "done":
                 blown.append(outcome["time"])
                 continue
