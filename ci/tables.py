@@ -17,9 +17,9 @@ changed (the binary or a case file).
 
 Usage: ci/tables.py [--check] [--full] [NAME ...]  (default: every table with markers in README.md)
   --check   regenerate, but only report whether README.md is up to date (exit 1 if not)
-  --full    also the slow runs: table1's d0 = 2.5 mm rows and the jets-fine, jets-fine-noise,
-            jets-fine-seeds and jets-impact tables (off by default; --check compares against
-            the default tables unless given --full too)
+  --full    also the slow runs: table1's d0 = 2.5 mm rows, the jets-fine, jets-fine-noise,
+            jets-fine-seeds and jets-impact tables, and jets-surface's 2.5 mm rows (off by
+            default; --check compares against the default tables unless given --full too)
 """
 
 import json
@@ -32,6 +32,7 @@ from pathlib import Path
 from tanktables import impact as impact_tables
 from tanktables import jets as jet_tables
 from tanktables import noise_scale as noise_scale_tables
+from tanktables import surface as surface_tables
 from tanktables import tables as tank_tables
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -129,6 +130,7 @@ TABLES = {
     "jets-fine-seeds": jet_tables.jets_fine_seeds,
     "noise-scale": noise_scale_tables.noise_scale,
     "jets-impact": impact_tables.jets_impact,
+    "jets-surface": surface_tables.jets_surface,
 }
 FLAGS = ("--check", "--full")
 
