@@ -4,12 +4,13 @@ surface (Fig. 10a2) that CHL improves (Fig. 10b), while at C the two agree (Fig.
 
 cases/jet.toml (HL and CHL, only the Laplacian substituted) is run to END, past the figure's
 time, and its snapshots (every 0.05 s) are measured by ci/tanktables/surface_field.py: the
-pressure roughness (roughness.py's residual) of the fluid particles just under the free surface
-and of the rest of the jet, and the scattered particles (fluid particles with few fluid
-neighbours: spray thrown off the surface), at the figure's time and over WINDOW.
+pressure roughness (roughness.py's residual) of the fluid layer just under the free surface
+away from the plate, of the fluid on the plate and of the rest of the jet, and the sparse
+particles (few fluid neighbours, away from the plate: thrown off the jet), at TIMES and over
+WINDOW.
 
-At d0 = 5 mm by default (half the paper's resolution: about 10 min per run on 2 ranks); at the
-paper's 2.5 mm with `--full` (about an hour per run).
+At d0 = 5 mm by default (half the paper's resolution: about 14 min per run on 2 ranks); at the
+paper's 2.5 mm with `--full` (about 85 min per run).
 """
 
 import json
@@ -26,6 +27,7 @@ WINDOW = (4.0, 4.6)  # s: every snapshot in it, for a figure less at the mercy o
 RESOLUTIONS = (("5 mm", 0.005, False), ("2.5 mm (the paper's)", 0.0025, True))
 HELPER = runs.ROOT / "ci" / "tanktables" / "surface_field.py"
 DEBIAN_PYTHON = "/usr/bin/python3"   # has numpy and meshio (python3-meshio, ci/deps)
+SPARSE_BELOW = 5   # surface_field.py's (not imported: it needs numpy, which this need not have)
 
 
 def surface_outcome(scheme, d0):
@@ -48,12 +50,12 @@ def _measure(outcome):
 def jets_surface():
     """§4.3 to t = 4.6 s, HL and CHL: the field near the free surface (Fig. 10)."""
     at = " | ".join(f"at {t} s" for t in TIMES)
-    lines = [f"| d0 | scheme | near-surface roughness (Pa): {at} "
-             f"| mean over {WINDOW[0]}-{WINDOW[1]} s | interior roughness, mean (Pa) "
-             "| scattered particles, mean | CHL / HL near the surface (mean) "
+    lines = [f"| d0 | scheme | under the free surface (Pa): {at} "
+             f"| mean over {WINDOW[0]}-{WINDOW[1]} s | CHL / HL (mean) "
+             "| on the plate, mean (Pa) | interior, mean (Pa) | sparse particles, mean "
              "| steady p at C (Pa) | fluid particles at the end |",
-             "|---|---|" + "---:|" * (len(TIMES) + 6)]
-    blank = " |" * (len(TIMES) + 5)
+             "|---|---|" + "---:|" * (len(TIMES) + 7)]
+    blank = " |" * (len(TIMES) + 6)
     for label, d0, full_only in RESOLUTIONS:
         hl_mean = None
         for scheme in ("hl", "chl"):
@@ -67,7 +69,8 @@ def jets_surface():
                              f"{outcome['time']} s: {outcome['reason']} |" + blank)
                 continue
             field = _measure(outcome)
-            mean = field["window"]["near_surface_roughness"]
+            window = field["window"]
+            mean = window["near_surface_roughness"]
             ratio = f"{mean / hl_mean:.2f}" if scheme == "chl" and hl_mean else ""
             if scheme == "hl":
                 hl_mean = mean
@@ -75,22 +78,23 @@ def jets_surface():
             probe = next(p for p in results["probes"] if p.get("steady"))
             lines.append(
                 f"| {label} | {scheme.upper()} "
-                + "".join(f"| {field['at'][str(t)]['near_surface_roughness']:.1f} "
+                + "".join(f"| {field['at'][str(float(t))]['near_surface_roughness']:.1f} "
                           for t in TIMES)
-                + f"| {mean:.1f} "
-                f"| {field['window']['interior_roughness']:.1f} "
-                f"| {field['window']['scattered']:.1f} | {ratio} "
+                + f"| {mean:.1f} | {ratio} | {window['plate_roughness']:.1f} "
+                f"| {window['interior_roughness']:.1f} | {window['sparse']:.1f} "
                 f"| {probe['steady']['steady_value']:.0f} | {results['fluid_particles']} |")
     lines += ["", f"`{CASE}` (§4.3) run to t = {END} s with only the Laplacian (and d0) "
-              "substituted; from its snapshots (every 0.05 s): the pressure roughness "
-              "(sqrt(mean r_i^2), r_i = p_i less its fluid and wall neighbours' mean weighted by "
-              "re/r - 1, as in `jets-impact`) of the fluid particles off the free surface with a "
-              "free-surface fluid particle within re (near-surface) and of the others "
-              "(interior), at the snapshots nearest "
-              + ", ".join(f"{t}" for t in TIMES[:-1])
+              "substituted; from its snapshots (every 0.05 s; ci/tanktables/surface_field.py): "
+              "the pressure roughness, sqrt(mean r_i^2) with r_i = p_i less its fluid and wall "
+              "neighbours' mean weighted by re/r - 1 (as in `jets-impact`), over the fluid "
+              "particles off the free surface, split by what lies within re of them: a "
+              "free-surface fluid particle and no wall or dummy particle (under the free "
+              "surface), a wall or dummy particle (on the plate), neither (interior); at the "
+              "snapshots nearest " + ", ".join(f"{t}" for t in TIMES[:-1])
               + f" and {TIMES[-1]} s (Fig. 10's time) and averaged over the snapshots of "
-              f"{WINDOW[0]}-{WINDOW[1]} s; scattered particles: fluid particles with fewer than "
-              "5 fluid neighbours within re (spray off the surface), averaged the same way; "
-              "steady p at C: summary.json's mean over the last 30 % of the run. "
-              f"{runs.RANKS} ranks. Regenerated by `ci/tables jets-surface` (2.5 mm: `--full`)."]
+              f"{WINDOW[0]}-{WINDOW[1]} s; sparse particles: fluid particles with fewer than "
+              f"{SPARSE_BELOW} fluid neighbours and no wall or dummy particle within re "
+              "(thrown off the jet), averaged the same way; steady p at C: summary.json's "
+              f"mean over the last 30 % of the run. {runs.RANKS} ranks. Regenerated by "
+              "`ci/tables jets-surface` (2.5 mm: `--full`)."]
     return "\n".join(lines) + "\n"

@@ -6,15 +6,21 @@ Run by Debian's /usr/bin/python3 (numpy and meshio), as roughness.py:
     /usr/bin/python3 ci/tanktables/surface_field.py RUN_DIR T0 T1 T [T ...]
 
 prints one JSON object: "window" for the mean over every snapshot with T0 <= t <= T1 (and
-"snapshots", how many), and "at", for each T, the snapshot nearest it, each with
+"snapshots", how many, "window_times", their first and last time), and "at", for each T (keyed
+by str(float(T))), the snapshot nearest it (an error if none is within half the snapshots'
+spacing). Each holds, over the fluid particles off the free surface (a surface particle holds
+p = 0 by its Dirichlet row), split three ways by what lies within re = 2.4 d0 of them:
 
 - near_surface_roughness: roughness.py's pressure residual r_i (p_i less its fluid and wall
-  neighbours' mean, weighted by re/r - 1, re = 2.4 d0), root mean square over the fluid
-  particles off the free surface that have a free-surface fluid particle within re: the
-  layer where the paper sees HL's "unphysical pressure oscillations" (Fig. 10a2);
-- interior_roughness: the same over the other fluid particles off the surface;
-- scattered: the number of fluid particles with fewer than SCATTERED_BELOW fluid neighbours
-  within re (particles thrown off the surface: the "instabilities" of Fig. 10a1).
+  neighbours' mean, weighted by re/r - 1), root mean square over the particles with a
+  free-surface fluid particle within re and no wall or dummy particle: the layer under the
+  jet's free surface, where the paper sees HL's "unphysical pressure oscillations" (Fig. 10a2);
+- plate_roughness: the same over the particles with a wall or dummy particle within re (the
+  fluid on the plate, whose residual is set by the wall's pressure as much as the fluid's);
+- interior_roughness: the same over the others;
+- sparse: fluid particles (on the surface or not) with fewer than SPARSE_BELOW fluid neighbours
+  and no wall or dummy particle within re: particles thrown off the jet (the "instabilities"
+  of Fig. 10a1; those on the plate, at its ends where the sheets leave, are not counted).
 """
 
 import json
@@ -27,7 +33,8 @@ import numpy as np
 
 from roughness import FLUID, WALL, snapshot
 
-SCATTERED_BELOW = 5
+DUMMY = 2   # src/output/vtk.rs KINDS, as roughness.py's FLUID and WALL
+SPARSE_BELOW = 5
 
 
 def _neighbour_lists(x, support):
@@ -54,43 +61,57 @@ def measure(run, t, d0):
     support = 2.4 * d0
     fluid = kind == FLUID
     solved = fluid | (kind == WALL)
-    near_surface, interior = [], []
-    scattered = 0
-    for i, (near, distance) in enumerate(_neighbour_lists(x, support)):
+    solid = (kind == WALL) | (kind == DUMMY)
+    residuals = {"near_surface": [], "plate": [], "interior": []}
+    sparse = 0
+    for i, (neighbours, distance) in enumerate(_neighbour_lists(x, support)):
         if not fluid[i]:
             continue
-        if np.count_nonzero(fluid[near]) < SCATTERED_BELOW:
-            scattered += 1
-        if surface[i]:
+        by_plate = solid[neighbours].any()
+        if not by_plate and np.count_nonzero(fluid[neighbours]) < SPARSE_BELOW:
+            sparse += 1
+        with_pressure = solved[neighbours]
+        if surface[i] or not with_pressure.any():
             continue
-        use = solved[near]
-        if not use.any():
-            continue
-        weight = support / distance[use] - 1
-        residual = p[i] - weight @ p[near[use]] / weight.sum()
-        at_surface = ((surface[near] != 0) & fluid[near]).any()
-        (near_surface if at_surface else interior).append(residual)
+        weight = support / distance[with_pressure] - 1
+        residual = p[i] - weight @ p[neighbours[with_pressure]] / weight.sum()
+        if by_plate:
+            group = "plate"
+        elif ((surface[neighbours] != 0) & fluid[neighbours]).any():
+            group = "near_surface"
+        else:
+            group = "interior"
+        residuals[group].append(residual)
 
     def rms(values):
         return float(np.sqrt(np.mean(np.square(values)))) if values else 0.0
 
-    return {"time": time, "near_surface_roughness": rms(near_surface),
-            "interior_roughness": rms(interior), "scattered": scattered,
-            "near_surface_particles": len(near_surface), "interior_particles": len(interior)}
+    figures = {"time": time, "sparse": sparse}
+    for group, values in residuals.items():
+        figures[f"{group}_roughness"] = rms(values)
+        figures[f"{group}_particles"] = len(values)
+    return figures
 
 
 def main():
-    run, t0, t1, times_at = Path(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3]), sys.argv[4:]
+    run, t0, t1 = Path(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3])
+    requested = [float(a) for a in sys.argv[4:]]
     d0 = float(re.search(r"^d0 = ([0-9.eE+-]+)", (run / "case.toml").read_text(), re.M).group(1))
     times = sorted(float(ds.get("timestep"))
                    for ds in ElementTree.parse(run / "snapshots.pvd").getroot().iter("DataSet"))
-    in_window = [s for s in times if t0 - 1e-9 <= s <= t1 + 1e-9]
-    if not in_window:
+    window_times = [s for s in times if t0 - 1e-9 <= s <= t1 + 1e-9]
+    if not window_times:
         sys.exit(f"surface_field: {run} has no snapshot in {t0}-{t1} s")
-    window = [measure(run, s, d0) for s in in_window]
-    keys = ("near_surface_roughness", "interior_roughness", "scattered")
-    print(json.dumps({"at": {t: measure(run, float(t), d0) for t in times_at},
+    spacing = float(np.median(np.diff(times))) if len(times) > 1 else 0.0
+    for t in requested:
+        gap = min(abs(s - t) for s in times)
+        if gap > spacing / 2 + 1e-9:
+            sys.exit(f"surface_field: {run}: the snapshot nearest {t} s is {gap:.3f} s from it")
+    window = [measure(run, s, d0) for s in window_times]
+    keys = ("near_surface_roughness", "plate_roughness", "interior_roughness", "sparse")
+    print(json.dumps({"at": {str(t): measure(run, t, d0) for t in requested},
                       "snapshots": len(window),
+                      "window_times": [window_times[0], window_times[-1]],
                       "window": {k: float(np.mean([m[k] for m in window])) for k in keys}}))
 
 
