@@ -10,7 +10,7 @@ particles (few fluid neighbours, away from the plate: thrown off the jet), at TI
 WINDOW.
 
 At d0 = 5 mm by default (half the paper's resolution: about 14 min per run on 2 ranks); at the
-paper's 2.5 mm with `--full` (about 85 min per run).
+paper's 2.5 mm with `--full` (52-60 min per run).
 """
 
 import json
