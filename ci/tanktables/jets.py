@@ -71,7 +71,7 @@ def jets(cases=None, fine=False):
                              f"{outcome['time']} s: {outcome['reason']} | | | | | | | | |")
                 continue
             results = outcome["summary"]["results"]
-            probe = next(p for p in results["probes"] if p.get("steady"))
+            probe = runs.steady_probe(outcome)
             steady = probe["steady"]
             ledger = results["open_boundaries"]
             spread = outcome["steady_spread"][probe["name"]]
@@ -180,7 +180,7 @@ def _noise_rows(case, variants, d0=None):
                 lines.append(f"| {label} | {scheme.upper()} | blew up at t = "
                              f"{outcome['time']:.3f} s | | | | |")
                 continue
-            probe = next(p for p in outcome["summary"]["results"]["probes"] if p.get("steady"))
+            probe = runs.steady_probe(outcome)
             steady, spread = probe["steady"], outcome["steady_spread"][probe["name"]]
             lines.append(f"| {label} | {scheme.upper()} | {steady['steady_value']:.0f} "
                          f"| {steady['noise']:.0f} | {spread['robust_noise']:.0f} "
@@ -234,7 +234,7 @@ def _seed_run(case, d0, scheme, seed, tag, edits):
     outcome = seed_outcome(case, d0, scheme, seed, tag, edits)
     if outcome["status"] != "done":
         return None
-    probe = next(p for p in outcome["summary"]["results"]["probes"] if p.get("steady"))
+    probe = runs.steady_probe(outcome)
     return probe["steady"]["noise"], outcome["steady_spread"][probe["name"]]["robust_noise"]
 
 

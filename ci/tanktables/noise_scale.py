@@ -103,7 +103,7 @@ def noise_scale():
             if outcome["status"] != "done":
                 blown.append(outcome["time"])
                 continue
-            probe = next(p for p in outcome["summary"]["results"]["probes"] if p.get("steady"))
+            probe = runs.steady_probe(outcome)
             noises.append(probe["steady"]["noise"])
             steadies.append(probe["steady"]["steady_value"])
         if not noises:

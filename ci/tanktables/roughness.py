@@ -35,14 +35,25 @@ import numpy as np
 FLUID, WALL = 0, 1   # src/output/vtk.rs KINDS
 
 
-def snapshot(run, t):
-    """The snapshot nearest to time t: its time, positions and fields over every rank's piece
-    (the PVD lists the snapshots, each PVTU its pieces; meshio reads the VTU pieces only)."""
+def run_d0(run):
+    """The particle spacing d0 of a run, from the case.toml in its directory."""
+    return float(re.search(r"^d0 = ([0-9.eE+-]+)", (run / "case.toml").read_text(),
+                           re.M).group(1))
+
+
+def snapshot_entries(run):
+    """The run's snapshots as the PVD lists them: (time, PVTU file name), in its order."""
     entries = [(float(ds.get("timestep")), ds.get("file"))
                for ds in ElementTree.parse(run / "snapshots.pvd").getroot().iter("DataSet")]
     if not entries:
         sys.exit(f"roughness: {run}/snapshots.pvd lists no snapshots")
-    time, name = min(entries, key=lambda entry: abs(entry[0] - t))
+    return entries
+
+
+def snapshot(run, t):
+    """The snapshot nearest to time t: its time, positions and fields over every rank's piece
+    (the PVD lists the snapshots, each PVTU its pieces; meshio reads the VTU pieces only)."""
+    time, name = min(snapshot_entries(run), key=lambda entry: abs(entry[0] - t))
     pvtu = run / name
     meshes = [meshio.read(pvtu.parent / piece.get("Source"))
               for piece in ElementTree.parse(pvtu).getroot().iter("Piece")]
@@ -80,7 +91,7 @@ def roughness(run, t, d0):
 
 def main():
     run, times = Path(sys.argv[1]), [float(t) for t in sys.argv[2:]]
-    d0 = float(re.search(r"^d0 = ([0-9.eE+-]+)", (run / "case.toml").read_text(), re.M).group(1))
+    d0 = run_d0(run)
     print(json.dumps({str(t): roughness(run, t, d0) for t in times}))
 
 

@@ -241,6 +241,11 @@ def describe(outcome):
     return "done"
 
 
+def steady_probe(outcome):
+    """The first probe of a done run with a steady window (a jet's stagnation point)."""
+    return next(p for p in outcome["summary"]["results"]["probes"] if p.get("steady"))
+
+
 def probe(outcome, name):
     probes = outcome["summary"]["results"]["probes"]
     found = [p for p in probes if p["name"] == name]

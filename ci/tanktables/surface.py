@@ -75,7 +75,7 @@ def jets_surface():
             if scheme == "hl":
                 hl_mean = mean
             results = outcome["summary"]["results"]
-            probe = next(p for p in results["probes"] if p.get("steady"))
+            probe = runs.steady_probe(outcome)
             lines.append(
                 f"| {label} | {scheme.upper()} "
                 + "".join(f"| {field['at'][str(float(t))]['near_surface_roughness']:.1f} "

@@ -24,14 +24,12 @@ p = 0 by its Dirichlet row), split three ways by what lies within re = 2.4 d0 of
 """
 
 import json
-import re
 import sys
 from pathlib import Path
-from xml.etree import ElementTree
 
 import numpy as np
 
-from roughness import FLUID, WALL, snapshot
+from roughness import FLUID, WALL, run_d0, snapshot, snapshot_entries
 
 DUMMY = 2   # src/output/vtk.rs KINDS, as roughness.py's FLUID and WALL
 SPARSE_BELOW = 5
@@ -96,20 +94,23 @@ def measure(run, t, d0):
 def main():
     run, t0, t1 = Path(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3])
     requested = [float(a) for a in sys.argv[4:]]
-    d0 = float(re.search(r"^d0 = ([0-9.eE+-]+)", (run / "case.toml").read_text(), re.M).group(1))
-    times = sorted(float(ds.get("timestep"))
-                   for ds in ElementTree.parse(run / "snapshots.pvd").getroot().iter("DataSet"))
+    d0 = run_d0(run)
+    times = sorted(time for time, _ in snapshot_entries(run))
     window_times = [s for s in times if t0 - 1e-9 <= s <= t1 + 1e-9]
     if not window_times:
         sys.exit(f"surface_field: {run} has no snapshot in {t0}-{t1} s")
     spacing = float(np.median(np.diff(times))) if len(times) > 1 else 0.0
+    nearest = {}
     for t in requested:
-        gap = min(abs(s - t) for s in times)
-        if gap > spacing / 2 + 1e-9:
-            sys.exit(f"surface_field: {run}: the snapshot nearest {t} s is {gap:.3f} s from it")
-    window = [measure(run, s, d0) for s in window_times]
+        nearest[t] = min(times, key=lambda s: abs(s - t))
+        if abs(nearest[t] - t) > spacing / 2 + 1e-9:
+            sys.exit(f"surface_field: {run}: the snapshot nearest {t} s is "
+                     f"{abs(nearest[t] - t):.3f} s from it")
+    # each snapshot read and measured once (a requested time may fall in the window)
+    measured = {s: measure(run, s, d0) for s in {*window_times, *nearest.values()}}
+    window = [measured[s] for s in window_times]
     keys = ("near_surface_roughness", "plate_roughness", "interior_roughness", "sparse")
-    print(json.dumps({"at": {str(t): measure(run, t, d0) for t in requested},
+    print(json.dumps({"at": {str(t): measured[s] for t, s in nearest.items()},
                       "snapshots": len(window),
                       "window_times": [window_times[0], window_times[-1]],
                       "window": {k: float(np.mean([m[k] for m in window])) for k in keys}}))
