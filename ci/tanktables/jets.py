@@ -129,21 +129,27 @@ INFLOW_ZERO_PMIN = ("inflow held at p = 0, no collisions, `mps-pmin` gradient",
 # tanks' neighbour count, removed. It keeps particles with a partial support near the jet's
 # surface out of the unknowns, where CHL's correction would act.
 NO_NEIGHBOUR_CRITERION = ("the paper's free-surface criterion alone (no neighbour criterion)",
-                          [(r"^surface_neighbour_ratio = .*\n", "")])
+                          [runs.NO_NEIGHBOUR_CRITERION])
+
+
+def _correction_support(value):
+    """The line edit that sets `correction_support = "VALUE"` (a line added before
+    `laplacian_normalisation`; the jet cases leave it at its default, `with-dummies`)."""
+    return (r"^laplacian_normalisation = ",
+            f'correction_support = "{value}"\nlaplacian_normalisation = ')
+
+
 # CHL's C_i from the Laplacian's own (truncated) support, without the dummy particles: the wall
 # rows, the probe D's among them, corrected for their missing half as in the configuration that
 # reproduces Table 2 (method.md). Read by CHL only: HL's runs are the same as shipped.
 TRUNCATED_CORRECTION = ("CHL's C_i from the truncated support "
                         "(`correction_support = \"truncated\"`)",
-                        [(r"^laplacian_normalisation = ",
-                          'correction_support = "truncated"\nlaplacian_normalisation = ')])
+                        [_correction_support("truncated")])
 # C_i at the lattice value C0 wherever the support is partial (the thin sheet and the jet's
 # edges get no oversized correction).
 PARTIAL_LATTICE_CORRECTION = ("CHL's C_i at the lattice value where the support is partial "
                               "(`correction_support = \"lattice-where-partial\"`)",
-                              [(r"^laplacian_normalisation = ",
-                                'correction_support = "lattice-where-partial"\n'
-                                'laplacian_normalisation = ')])
+                              [_correction_support("lattice-where-partial")])
 NOISE_VARIANTS = [
     ("as shipped", []),
     LATTICE_NORMALISATION,

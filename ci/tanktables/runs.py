@@ -72,9 +72,14 @@ def set_normalisation(text, value):
                 f'laplacian_normalisation = "{value}"', "`laplacian_normalisation = ...`")
 
 
+# The second free-surface criterion (the neighbour count) off, as a line edit (pattern,
+# replacement) for the tables that take lists of them
+NO_NEIGHBOUR_CRITERION = (r"^surface_neighbour_ratio = .*\n", "")
+
+
 def drop_neighbour_criterion(text):
     """Removes `surface_neighbour_ratio = ...` (the second free-surface criterion: off)."""
-    return _one(text, r"^surface_neighbour_ratio = .*\n", "", "`surface_neighbour_ratio = ...`")
+    return _one(text, *NO_NEIGHBOUR_CRITERION, "`surface_neighbour_ratio = ...`")
 
 
 def drop_shifting(text):
