@@ -4,8 +4,8 @@
 //! check every error code ([`Error::Call`] names the call and the code), destroy their PETSc
 //! object on drop, and never hand a raw pointer to the physics:
 //! - [`Petsc`]: `PetscInitialize` with the real argv after MPI, `PetscFinalize` on drop;
-//! - [`DistMatrix`]: a distributed AIJ matrix preallocated from per-row diagonal and
-//!   off-diagonal block counts, rows set by global index;
+//! - [`DistMatrix`]: a distributed AIJ matrix made at once from its owned rows
+//!   ([`MatrixRows`], compressed-row arrays that PETSc uses in place);
 //! - [`DistVector`]: a distributed vector;
 //! - [`Solver`]: a KSP with an options prefix and code defaults set before
 //!   `KSPSetFromOptions`, whose solve reports iterations, residual and converged reason, and
@@ -19,7 +19,7 @@ mod session;
 mod vector;
 
 pub use ksp::{KrylovDefaults, SolveReport, Solver, DEFAULT_REUSE_EXTRA_ITERATIONS};
-pub use matrix::DistMatrix;
+pub use matrix::{DistMatrix, MatrixRows};
 pub use session::Petsc;
 pub use vector::DistVector;
 

@@ -17,13 +17,13 @@
 //! goes to column c and `a_ij phi_j` to the right-hand side; entries of one column are summed,
 //! and a neighbour standing in for row i itself leaves `a_ij phi_j` alone.
 //!
-//! Preallocation counts, for each owned row, the columns owned by this rank (diagonal block,
-//! the row itself included) and the columns owned by other ranks (off-diagonal block).
+//! The rows are collected whole ([`MatrixRows`]) and handed to PETSc at once
+//! ([`DistMatrix::from_rows`]), which splits them into the diagonal and off-diagonal blocks.
 
 use crate::neighbours::NeighbourList;
 use crate::operators::laplacian::Laplacian;
 use crate::particles::{Matrix, Vector};
-use crate::petsc::{self, DistMatrix, DistVector, Index};
+use crate::petsc::{self, DistMatrix, DistVector, Index, MatrixRows};
 use mpi::topology::SimpleCommunicator;
 
 /// What each particle (owned and halo) is in the system.
@@ -61,6 +61,8 @@ pub struct RowScratch {
     entries: Vec<(Index, f64)>,
     columns: Vec<Index>,
     values: Vec<f64>,
+    /// The entry count of the last assembly: the capacity to reserve for the next.
+    last_entry_count: usize,
 }
 
 /// The assembled system of this rank's rows.
@@ -102,61 +104,8 @@ pub fn assemble_system(
         .first()
         .and_then(|&i| roles.global_row[i])
         .unwrap_or(0);
-    let row_end = row_start + row_particles.len() as Index;
-    let owns = |column: Index| (row_start..row_end).contains(&column);
-
-    let mut diagonal_counts = Vec::with_capacity(row_particles.len());
-    let mut off_diagonal_counts = Vec::with_capacity(row_particles.len());
-    for &i in &row_particles {
-        let (mut diagonal, mut off_diagonal): (Index, Index) = (1, 0);
-        if roles.stand_in_column.is_some() {
-            // stand-ins may repeat a column (or name the row itself): count distinct ones
-            let row = roles.global_row[i].expect("rows are unknown particles");
-            scratch.columns.clear();
-            scratch.columns.extend(
-                neighbours
-                    .of(i)
-                    .iter()
-                    .map(|&j| j as usize)
-                    .filter(|&j| roles.in_laplacian[j])
-                    .filter_map(|j| roles.column(j))
-                    .filter(|&column| column != row),
-            );
-            scratch.columns.sort_unstable();
-            scratch.columns.dedup();
-            for &column in &scratch.columns {
-                if owns(column) {
-                    diagonal += 1;
-                } else {
-                    off_diagonal += 1;
-                }
-            }
-        } else {
-            for &j in neighbours.of(i) {
-                let j = j as usize;
-                if !roles.in_laplacian[j] {
-                    continue;
-                }
-                match roles.global_row[j] {
-                    Some(column) if owns(column) => diagonal += 1,
-                    Some(_) => off_diagonal += 1,
-                    None => {}
-                }
-            }
-        }
-        diagonal_counts.push(diagonal);
-        off_diagonal_counts.push(off_diagonal);
-    }
-    let mut matrix = DistMatrix::new(comm, &diagonal_counts, &off_diagonal_counts)?;
-    // each row below is set once, whole (the preallocation counts exactly its entries), sorted
-    matrix.promise_sorted_full_rows()?;
-    if !row_particles.is_empty() && matrix.row_start() != row_start as usize {
-        return Err(petsc::Error::Argument(format!(
-            "global rows start at {row_start} but PETSc's layout gives this rank rows from {}",
-            matrix.row_start()
-        )));
-    }
     let mut rhs_values = rhs_base.to_vec();
+    let mut rows = MatrixRows::with_capacity(row_particles.len(), scratch.last_entry_count);
     let identity = Matrix::identity();
     for (k, &i) in row_particles.iter().enumerate() {
         let nb = neighbours.of(i);
@@ -175,6 +124,12 @@ pub fn assemble_system(
             &mut scratch.coefficients,
         );
         let row = roles.global_row[i].expect("rows are unknown particles");
+        if row != row_start + k as Index {
+            return Err(petsc::Error::Argument(format!(
+                "owned row {k} is global row {row}, not {}",
+                row_start + k as Index
+            )));
+        }
         scratch.entries.clear();
         scratch.entries.push((row, shift + sum));
         for (&j, &a_ij) in nb.iter().zip(&scratch.coefficients) {
@@ -192,10 +147,8 @@ pub fn assemble_system(
                 }
             }
         }
-        // Columns in increasing order (the diagonal comes first, halo columns after the owned
-        // ones), each once: with the whole row in one call and exact preallocation, that is
-        // the `promise_sorted_full_rows` contract. The stored matrix is the same either way.
-        // (Without stand-ins no column repeats and nothing is summed.)
+        // Columns in increasing order, each once, as `MatrixRows` takes them: entries of one
+        // column (stand-ins) are summed. (Without stand-ins no column repeats.)
         scratch.entries.sort_unstable_by_key(|&(column, _)| column);
         scratch.columns.clear();
         scratch.values.clear();
@@ -207,9 +160,16 @@ pub fn assemble_system(
                 scratch.values.push(value);
             }
         }
-        matrix.set_row(row, &scratch.columns, &scratch.values)?;
+        rows.push_row(&scratch.columns, &scratch.values)?;
     }
-    matrix.assemble()?;
+    scratch.last_entry_count = rows.entry_count();
+    let matrix = DistMatrix::from_rows(comm, &rows)?;
+    if !row_particles.is_empty() && matrix.row_start() != row_start as usize {
+        return Err(petsc::Error::Argument(format!(
+            "global rows start at {row_start} but PETSc's layout gives this rank rows from {}",
+            matrix.row_start()
+        )));
+    }
     let mut rhs = DistVector::new(comm, row_particles.len())?;
     rhs.set_local(&rhs_values)?;
     Ok(PoissonSystem {

@@ -17,7 +17,9 @@
 //! defaults are CG with BoomerAMG.
 
 use crate::case::{GridPoissonGeometry, ManufacturedSolution};
-use crate::petsc::{self, DistMatrix, DistVector, Index, KrylovDefaults, SolveReport, Solver};
+use crate::petsc::{
+    self, DistMatrix, DistVector, Index, KrylovDefaults, MatrixRows, SolveReport, Solver,
+};
 use crate::timing::PhaseTimes;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
@@ -84,48 +86,34 @@ pub fn solve(
     let is_interior = |i: usize, j: usize| i >= 1 && i <= m && j >= 1 && j <= m;
 
     let assembled = phases.time("assembly", || -> petsc::Result<_> {
-        let mut diagonal_counts = Vec::with_capacity(end - start);
-        let mut off_diagonal_counts = Vec::with_capacity(end - start);
-        for row in start..end {
-            let (i, j) = node_of_row(row);
-            let (mut diagonal, mut off_diagonal) = (1, 0);
-            for (a, b) in neighbours(i, j) {
-                if is_interior(a, b) {
-                    let column = row_of_node(a, b);
-                    if (start..end).contains(&column) {
-                        diagonal += 1;
-                    } else {
-                        off_diagonal += 1;
-                    }
-                }
-            }
-            diagonal_counts.push(diagonal as Index);
-            off_diagonal_counts.push(off_diagonal as Index);
-        }
-        let mut matrix = DistMatrix::new(comm, &diagonal_counts, &off_diagonal_counts)?;
         let mut rhs_values = vec![0.0; end - start];
-        let mut columns: Vec<Index> = Vec::with_capacity(5);
-        let mut values: Vec<f64> = Vec::with_capacity(5);
+        let mut rows = MatrixRows::with_capacity(end - start, 5 * (end - start));
+        let mut entries: Vec<(Index, f64)> = Vec::with_capacity(5);
+        let (mut columns, mut values): (Vec<Index>, Vec<f64>) = (Vec::new(), Vec::new());
         let inverse_h2 = 1.0 / (h * h);
         for row in start..end {
             let (i, j) = node_of_row(row);
-            columns.clear();
-            values.clear();
-            columns.push(row as Index);
-            values.push(4.0 * inverse_h2);
+            entries.clear();
+            entries.push((row as Index, 4.0 * inverse_h2));
             let mut rhs = -laplacian_of_exact(solution_kind, side, i as f64 * h, j as f64 * h);
             for (a, b) in neighbours(i, j) {
                 if is_interior(a, b) {
-                    columns.push(row_of_node(a, b) as Index);
-                    values.push(-inverse_h2);
+                    entries.push((row_of_node(a, b) as Index, -inverse_h2));
                 } else {
                     rhs += inverse_h2 * exact(a, b);
                 }
             }
-            matrix.set_row(row as Index, &columns, &values)?;
+            entries.sort_unstable_by_key(|&(column, _)| column);
+            columns.clear();
+            values.clear();
+            for &(column, value) in &entries {
+                columns.push(column);
+                values.push(value);
+            }
+            rows.push_row(&columns, &values)?;
             rhs_values[row - start] = rhs;
         }
-        matrix.assemble()?;
+        let matrix = DistMatrix::from_rows(comm, &rows)?;
         let mut rhs = DistVector::new(comm, end - start)?;
         rhs.set_local(&rhs_values)?;
         Ok((matrix, rhs))
