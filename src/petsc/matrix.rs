@@ -17,66 +17,77 @@ use super::{check, ffi, to_index, Error, Index, Result};
 use mpi::traits::{AsRaw, Communicator, CommunicatorCollectives};
 use std::os::raw::c_void;
 
-/// The owned rows of a matrix in compressed-row form: global column indices, strictly
-/// increasing within each row. Filled row by row, then made a [`DistMatrix`] by
-/// [`DistMatrix::from_rows`].
-#[derive(Debug, Clone)]
+/// The rows a rank owns, `first_row..first_row + row_count` of the global matrix, pushed in
+/// order, each with global column indices strictly increasing. Each row is split as it is
+/// pushed into the diagonal block (columns in the owned range, stored as local indices) and
+/// the off-diagonal block (the other columns, global indices): the arrays PETSc will use in
+/// place, so the rows are held once. Made a [`DistMatrix`] by [`DistMatrix::from_rows`].
 pub struct MatrixRows {
-    /// Where each row starts in `columns` and `values`, then their length (`rows + 1`).
-    row_offsets: Vec<usize>,
-    columns: Vec<Index>,
-    values: Vec<f64>,
-}
-
-impl Default for MatrixRows {
-    fn default() -> Self {
-        MatrixRows::with_capacity(0, 0)
-    }
+    first_row: Index,
+    row_count: usize,
+    diagonal: BlockArrays,
+    off_diagonal: BlockArrays,
 }
 
 impl MatrixRows {
-    /// No rows yet, with room for `rows` rows of `entries` entries in all.
-    pub fn with_capacity(rows: usize, entries: usize) -> MatrixRows {
-        let mut row_offsets = Vec::with_capacity(rows + 1);
-        row_offsets.push(0);
-        MatrixRows {
-            row_offsets,
-            columns: Vec::with_capacity(entries),
-            values: Vec::with_capacity(entries),
-        }
+    /// No rows yet of the `row_count` rows from global row `first_row`, with room for
+    /// `entries` entries in the diagonal block (the off-diagonal one, rows next to other
+    /// ranks' only, grows as needed).
+    pub fn new(first_row: usize, row_count: usize, entries: usize) -> Result<MatrixRows> {
+        to_index(first_row + row_count)?;
+        Ok(MatrixRows {
+            first_row: to_index(first_row)?,
+            row_count,
+            diagonal: BlockArrays::with_capacity(row_count, entries),
+            off_diagonal: BlockArrays::with_capacity(row_count, 0),
+        })
     }
 
     /// Appends the next owned row: `values[k]` at global column `columns[k]`, the columns
     /// strictly increasing.
     pub fn push_row(&mut self, columns: &[Index], values: &[f64]) -> Result<()> {
-        let row = self.len();
+        let row = self.first_row as usize + self.len();
+        if self.len() == self.row_count {
+            return Err(Error::Argument(format!(
+                "global row {row}: more than the {} rows from {}",
+                self.row_count, self.first_row
+            )));
+        }
         if columns.len() != values.len() {
             return Err(Error::Argument(format!(
-                "row {row}: {} columns but {} values",
+                "global row {row}: {} columns but {} values",
                 columns.len(),
                 values.len()
             )));
         }
         if let Some(pair) = columns.windows(2).find(|pair| pair[0] >= pair[1]) {
             return Err(Error::Argument(format!(
-                "row {row}: columns not strictly increasing ({} then {})",
+                "global row {row}: columns not strictly increasing ({} then {})",
                 pair[0], pair[1]
             )));
         }
-        self.columns.extend_from_slice(columns);
-        self.values.extend_from_slice(values);
-        self.row_offsets.push(self.columns.len());
-        Ok(())
+        if let Some(&column) = columns.first().filter(|&&column| column < 0) {
+            return Err(Error::Argument(format!(
+                "global row {row}: negative column {column}"
+            )));
+        }
+        let owned = self.first_row..self.first_row + self.row_count as Index;
+        for (&column, &value) in columns.iter().zip(values) {
+            if owned.contains(&column) {
+                self.diagonal.columns.push(column - self.first_row);
+                self.diagonal.values.push(value);
+            } else {
+                self.off_diagonal.columns.push(column);
+                self.off_diagonal.values.push(value);
+            }
+        }
+        self.diagonal.end_row()?;
+        self.off_diagonal.end_row()
     }
 
     /// The number of rows pushed.
     pub fn len(&self) -> usize {
-        self.row_offsets.len() - 1
-    }
-
-    /// The number of entries pushed, over all rows.
-    pub fn entry_count(&self) -> usize {
-        self.columns.len()
+        self.diagonal.row_offsets.len() - 1
     }
 
     /// Whether no row has been pushed.
@@ -84,10 +95,9 @@ impl MatrixRows {
         self.len() == 0
     }
 
-    /// The columns and values of row `row`.
-    fn row(&self, row: usize) -> (&[Index], &[f64]) {
-        let range = self.row_offsets[row]..self.row_offsets[row + 1];
-        (&self.columns[range.clone()], &self.values[range])
+    /// The number of entries pushed, over all rows.
+    pub fn entry_count(&self) -> usize {
+        self.diagonal.columns.len() + self.off_diagonal.columns.len()
     }
 }
 
@@ -127,14 +137,20 @@ pub struct DistMatrix {
 }
 
 impl DistMatrix {
-    /// The square matrix whose rows owned by this rank are `rows` (every rank its own, in
-    /// rank order: this rank's first row is the sum of the lower ranks' row counts). Checks
-    /// every column against the global size. Collective.
-    pub fn from_rows<C>(comm: &C, rows: &MatrixRows) -> Result<DistMatrix>
+    /// The square matrix whose rows owned by this rank are `rows`, every rank's rows its
+    /// own contiguous range in rank order (a rank without rows may give any first row). Checks that the ranks' ranges tile the matrix and
+    /// every off-diagonal column against the global size. Collective.
+    pub fn from_rows<C>(comm: &C, rows: MatrixRows) -> Result<DistMatrix>
     where
         C: AsRaw<Raw = mpi::ffi::MPI_Comm> + Communicator + CommunicatorCollectives,
     {
         let local_rows = rows.len();
+        if local_rows != rows.row_count {
+            return Err(Error::Argument(format!(
+                "{local_rows} rows pushed of the {} from global row {}",
+                rows.row_count, rows.first_row
+            )));
+        }
         let mut counts = vec![0u64; comm.size() as usize];
         comm.all_gather_into(&(local_rows as u64), &mut counts[..]);
         let mut row_layout = Vec::with_capacity(counts.len() + 1);
@@ -144,34 +160,23 @@ impl DistMatrix {
         }
         let row_start = row_layout[comm.rank() as usize];
         let global_rows = *row_layout.last().unwrap_or(&0);
-        let (m, global) = (to_index(local_rows)?, to_index(global_rows)?);
-        let (start, end) = (to_index(row_start)?, to_index(row_start + local_rows)?);
-
-        // Split each row at the owned columns: the diagonal block with local column indices,
-        // the off-diagonal block with global ones; both stay in increasing order.
-        let mut diagonal = BlockArrays::with_capacity(local_rows, rows.columns.len());
-        let mut off_diagonal = BlockArrays::with_capacity(local_rows, 0);
-        for row in 0..local_rows {
-            let (columns, values) = rows.row(row);
-            for (&column, &value) in columns.iter().zip(values) {
-                if !(0..global).contains(&column) {
-                    return Err(Error::Argument(format!(
-                        "global row {}: column {column} outside the {global} columns",
-                        row_start + row
-                    )));
-                }
-                let block = if (start..end).contains(&column) {
-                    diagonal.columns.push(column - start);
-                    &mut diagonal
-                } else {
-                    off_diagonal.columns.push(column);
-                    &mut off_diagonal
-                };
-                block.values.push(value);
-            }
-            diagonal.end_row()?;
-            off_diagonal.end_row()?;
+        if local_rows > 0 && row_start != rows.first_row as usize {
+            return Err(Error::Argument(format!(
+                "rows from global row {} but the lower ranks own {row_start} rows",
+                rows.first_row
+            )));
         }
+        let (m, global) = (to_index(local_rows)?, to_index(global_rows)?);
+        if let Some(column) = rows.off_diagonal.columns.iter().find(|&&c| c >= global) {
+            return Err(Error::Argument(format!(
+                "column {column} outside the {global} columns"
+            )));
+        }
+        let MatrixRows {
+            diagonal,
+            off_diagonal,
+            ..
+        } = rows;
 
         // Declared before the matrix: if a call below fails, the matrix is dropped (and
         // destroyed) first, and only then the arrays it points into.
@@ -371,29 +376,33 @@ mod tests {
     use super::*;
 
     #[test]
-    fn rows_keep_their_entries_and_offsets() {
-        let mut rows = MatrixRows::default();
-        rows.push_row(&[0, 2, 7], &[4.0, -1.0, -2.0]).unwrap();
+    fn rows_are_split_into_the_owned_and_the_other_columns() {
+        // rows 2..5 owned: columns 2, 3, 4 are the diagonal block's 0, 1, 2
+        let mut rows = MatrixRows::new(2, 3, 8).unwrap();
+        rows.push_row(&[0, 2, 4, 7], &[-1.0, 4.0, -2.0, -3.0])
+            .unwrap();
         rows.push_row(&[], &[]).unwrap();
-        rows.push_row(&[1], &[3.5]).unwrap();
-        assert_eq!(rows.len(), 3);
-        assert_eq!(rows.entry_count(), 4);
-        assert_eq!(rows.row(0), (&[0, 2, 7][..], &[4.0, -1.0, -2.0][..]));
-        assert_eq!(rows.row(1), (&[][..], &[][..]));
-        assert_eq!(rows.row(2), (&[1][..], &[3.5][..]));
+        rows.push_row(&[3, 9], &[3.5, 0.5]).unwrap();
+        assert_eq!((rows.len(), rows.entry_count()), (3, 6));
+        assert_eq!(rows.diagonal.row_offsets, [0, 2, 2, 3]);
+        assert_eq!(rows.diagonal.columns, [0, 2, 1]);
+        assert_eq!(rows.diagonal.values, [4.0, -2.0, 3.5]);
+        assert_eq!(rows.off_diagonal.row_offsets, [0, 2, 2, 3]);
+        assert_eq!(rows.off_diagonal.columns, [0, 7, 9]);
+        assert_eq!(rows.off_diagonal.values, [-1.0, -3.0, 0.5]);
     }
 
     #[test]
-    fn rows_refuse_unsorted_or_repeated_columns_and_mismatched_lengths() {
-        let mut rows = MatrixRows::default();
-        let unsorted = rows.push_row(&[3, 1], &[1.0, 2.0]).unwrap_err();
-        assert!(unsorted
-            .to_string()
-            .contains("not strictly increasing (3 then 1)"));
-        let repeated = rows.push_row(&[2, 2], &[1.0, 2.0]).unwrap_err();
-        assert!(repeated.to_string().contains("(2 then 2)"));
-        let lengths = rows.push_row(&[0, 1], &[1.0]).unwrap_err();
-        assert!(lengths.to_string().contains("2 columns but 1 values"));
+    fn rows_refuse_bad_columns_mismatched_lengths_and_extra_rows() {
+        let mut rows = MatrixRows::new(0, 1, 4).unwrap();
+        let message = |result: Result<()>| result.unwrap_err().to_string();
+        assert!(message(rows.push_row(&[3, 1], &[1.0, 2.0]))
+            .contains("global row 0: columns not strictly increasing (3 then 1)"));
+        assert!(message(rows.push_row(&[2, 2], &[1.0, 2.0])).contains("(2 then 2)"));
+        assert!(message(rows.push_row(&[-1, 2], &[1.0, 2.0])).contains("negative column -1"));
+        assert!(message(rows.push_row(&[0, 1], &[1.0])).contains("2 columns but 1 values"));
         assert!(rows.is_empty(), "a refused row is not kept");
+        rows.push_row(&[0], &[1.0]).unwrap();
+        assert!(message(rows.push_row(&[0], &[1.0])).contains("more than the 1 rows from 0"));
     }
 }

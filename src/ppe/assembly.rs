@@ -61,8 +61,6 @@ pub struct RowScratch {
     entries: Vec<(Index, f64)>,
     columns: Vec<Index>,
     values: Vec<f64>,
-    /// The entry count of the last assembly: the capacity to reserve for the next.
-    last_entry_count: usize,
 }
 
 /// The assembled system of this rank's rows.
@@ -105,7 +103,13 @@ pub fn assemble_system(
         .and_then(|&i| roles.global_row[i])
         .unwrap_or(0);
     let mut rhs_values = rhs_base.to_vec();
-    let mut rows = MatrixRows::with_capacity(row_particles.len(), scratch.last_entry_count);
+    // Room for every neighbour of every row and the diagonal, an upper bound of the entries
+    // (pages past the ones written are never touched), so the arrays are never moved.
+    let entry_bound = row_particles
+        .iter()
+        .map(|&i| neighbours.of(i).len() + 1)
+        .sum();
+    let mut rows = MatrixRows::new(row_start as usize, row_particles.len(), entry_bound)?;
     let identity = Matrix::identity();
     for (k, &i) in row_particles.iter().enumerate() {
         let nb = neighbours.of(i);
@@ -162,8 +166,7 @@ pub fn assemble_system(
         }
         rows.push_row(&scratch.columns, &scratch.values)?;
     }
-    scratch.last_entry_count = rows.entry_count();
-    let matrix = DistMatrix::from_rows(comm, &rows)?;
+    let matrix = DistMatrix::from_rows(comm, rows)?;
     if !row_particles.is_empty() && matrix.row_start() != row_start as usize {
         return Err(petsc::Error::Argument(format!(
             "global rows start at {row_start} but PETSc's layout gives this rank rows from {}",

@@ -87,7 +87,7 @@ pub fn solve(
 
     let assembled = phases.time("assembly", || -> petsc::Result<_> {
         let mut rhs_values = vec![0.0; end - start];
-        let mut rows = MatrixRows::with_capacity(end - start, 5 * (end - start));
+        let mut rows = MatrixRows::new(start, end - start, 5 * (end - start))?;
         let mut entries: Vec<(Index, f64)> = Vec::with_capacity(5);
         let (mut columns, mut values): (Vec<Index>, Vec<f64>) = (Vec::new(), Vec::new());
         let inverse_h2 = 1.0 / (h * h);
@@ -113,7 +113,7 @@ pub fn solve(
             rows.push_row(&columns, &values)?;
             rhs_values[row - start] = rhs;
         }
-        let matrix = DistMatrix::from_rows(comm, &rows)?;
+        let matrix = DistMatrix::from_rows(comm, rows)?;
         let mut rhs = DistVector::new(comm, end - start)?;
         rhs.set_local(&rhs_values)?;
         Ok((matrix, rhs))
