@@ -234,8 +234,8 @@ impl Solver {
     }
 
     /// Uses `matrix` as operator and preconditioner matrix. PETSc keeps its own reference,
-    /// so the matrix may be dropped by the caller afterwards. Call again after re-filling the
-    /// matrix so that the preconditioner is rebuilt (or, with
+    /// so the matrix may be dropped by the caller afterwards. Call again with each new matrix
+    /// so that the preconditioner is rebuilt (or, with
     /// [`Solver::enable_preconditioner_reuse`], kept). The layout is the same on every rank,
     /// and so are the iteration counts, so every rank takes the same (collective) decisions.
     ///

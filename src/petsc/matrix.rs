@@ -1,17 +1,17 @@
-//! A distributed AIJ (compressed sparse row) matrix, built at once from its owned rows.
+//! A distributed AIJ (compressed sparse row) matrix, made at once from its owned rows.
 //!
 //! The rows are handed to PETSc as compressed-row arrays that PETSc uses in place
 //! (`MatCreateSeqAIJWithArrays` on one rank, `MatCreateMPIAIJWithSplitArrays` on more), not
-//! inserted entry by entry with `MatSetValues`. On more than one rank `MatSetValues_MPIAIJ`
-//! searches the insertion place of every entry (the `MAT_SORTED_FULL` row copy is SeqAIJ's
-//! alone): on the §4.3 jet at d0 = 2.5 mm it took 3.3 ms per step and rank for 9 450 rows on 2
-//! ranks against 1.2 ms for 18 900 rows on 1. The stored matrix is the same either way
-//! (the same entries in the same order), so solves are unchanged bit for bit.
+//! inserted entry by entry (README "Benchmarks" and the jet's scaling: inserting cost five
+//! times as much per row on 2 ranks as on 1). PETSc neither copies nor frees arrays handed
+//! over this way, and rewrites the off-diagonal block's columns as local indices in place;
+//! objects other than the matrix may hold its blocks (a block-Jacobi preconditioner keeps the
+//! diagonal block). So each block's arrays are owned by a `PetscContainer` composed on that
+//! block and freed when PETSc destroys the block, not when the [`DistMatrix`] is dropped.
 //!
-//! PETSc does not copy or free arrays handed over this way, and objects other than the
-//! matrix may hold its blocks (a block-Jacobi preconditioner keeps the diagonal block): each
-//! block's arrays are therefore owned by a `PetscContainer` composed on that block, and freed
-//! when PETSc destroys the block, not when the [`DistMatrix`] is dropped.
+//! Every check on the rows is decided collectively in [`DistMatrix::from_rows`]: a rank that
+//! refuses its rows makes every rank return an error, so that no rank is left waiting in a
+//! collective call that its peers never reach.
 
 use super::{check, ffi, to_index, Error, Index, Result};
 use mpi::traits::{AsRaw, Communicator, CommunicatorCollectives};
@@ -21,68 +21,95 @@ use std::os::raw::c_void;
 /// order, each with global column indices strictly increasing. Each row is split as it is
 /// pushed into the diagonal block (columns in the owned range, stored as local indices) and
 /// the off-diagonal block (the other columns, global indices): the arrays PETSc will use in
-/// place, so the rows are held once. Made a [`DistMatrix`] by [`DistMatrix::from_rows`].
+/// place, so the rows are held once. Made a [`DistMatrix`] by [`DistMatrix::from_rows`],
+/// which also reports the first row refused here (on every rank).
 pub struct MatrixRows {
-    first_row: Index,
+    first_row: usize,
     row_count: usize,
     diagonal: BlockArrays,
     off_diagonal: BlockArrays,
+    /// Why the first refused row was refused (later rows are then ignored).
+    refusal: Option<String>,
 }
 
 impl MatrixRows {
     /// No rows yet of the `row_count` rows from global row `first_row`, with room for
-    /// `entries` entries in the diagonal block (the off-diagonal one, rows next to other
-    /// ranks' only, grows as needed).
-    pub fn new(first_row: usize, row_count: usize, entries: usize) -> Result<MatrixRows> {
-        to_index(first_row + row_count)?;
-        Ok(MatrixRows {
-            first_row: to_index(first_row)?,
+    /// `diagonal_capacity` entries in the diagonal block (the off-diagonal one, rows next to
+    /// other ranks' only, grows as needed).
+    pub fn new(first_row: usize, row_count: usize, diagonal_capacity: usize) -> MatrixRows {
+        let refusal = to_index(first_row + row_count)
+            .err()
+            .map(|error| format!("rows {first_row}..{}: {error}", first_row + row_count));
+        MatrixRows {
+            first_row,
             row_count,
-            diagonal: BlockArrays::with_capacity(row_count, entries),
+            diagonal: BlockArrays::with_capacity(row_count, diagonal_capacity),
             off_diagonal: BlockArrays::with_capacity(row_count, 0),
-        })
+            refusal,
+        }
     }
 
-    /// Appends the next owned row: `values[k]` at global column `columns[k]`, the columns
-    /// strictly increasing.
-    pub fn push_row(&mut self, columns: &[Index], values: &[f64]) -> Result<()> {
-        let row = self.first_row as usize + self.len();
+    /// Appends global row `row`, which must be the next one: `values[k]` at global column
+    /// `columns[k]`, the columns strictly increasing. A row that breaks this is refused
+    /// (kept as the reason [`DistMatrix::from_rows`] gives), and so is every row after it.
+    pub fn push_row(&mut self, row: usize, columns: &[Index], values: &[f64]) {
+        if self.refusal.is_none() {
+            self.refusal = self.split_row(row, columns, values).err();
+        }
+    }
+
+    fn split_row(
+        &mut self,
+        row: usize,
+        columns: &[Index],
+        values: &[f64],
+    ) -> std::result::Result<(), String> {
+        let next = self.first_row + self.len();
         if self.len() == self.row_count {
-            return Err(Error::Argument(format!(
+            return Err(format!(
                 "global row {row}: more than the {} rows from {}",
                 self.row_count, self.first_row
-            )));
+            ));
+        }
+        if row != next {
+            return Err(format!("global row {row} pushed where row {next} is next"));
         }
         if columns.len() != values.len() {
-            return Err(Error::Argument(format!(
+            return Err(format!(
                 "global row {row}: {} columns but {} values",
                 columns.len(),
                 values.len()
-            )));
+            ));
         }
         if let Some(pair) = columns.windows(2).find(|pair| pair[0] >= pair[1]) {
-            return Err(Error::Argument(format!(
+            return Err(format!(
                 "global row {row}: columns not strictly increasing ({} then {})",
                 pair[0], pair[1]
-            )));
+            ));
         }
         if let Some(&column) = columns.first().filter(|&&column| column < 0) {
-            return Err(Error::Argument(format!(
-                "global row {row}: negative column {column}"
-            )));
+            return Err(format!("global row {row}: negative column {column}"));
         }
-        let owned = self.first_row..self.first_row + self.row_count as Index;
+        if let Err(error) = to_index(self.entry_count() + columns.len()) {
+            return Err(format!("global row {row}: {error}"));
+        }
+        // in range: checked by `new`
+        let (first, end) = (
+            self.first_row as Index,
+            (self.first_row + self.row_count) as Index,
+        );
         for (&column, &value) in columns.iter().zip(values) {
-            if owned.contains(&column) {
-                self.diagonal.columns.push(column - self.first_row);
+            if (first..end).contains(&column) {
+                self.diagonal.columns.push(column - first);
                 self.diagonal.values.push(value);
             } else {
                 self.off_diagonal.columns.push(column);
                 self.off_diagonal.values.push(value);
             }
         }
-        self.diagonal.end_row()?;
-        self.off_diagonal.end_row()
+        self.diagonal.end_row();
+        self.off_diagonal.end_row();
+        Ok(())
     }
 
     /// The number of rows pushed.
@@ -119,9 +146,9 @@ impl BlockArrays {
         }
     }
 
-    fn end_row(&mut self) -> Result<()> {
-        self.row_offsets.push(to_index(self.columns.len())?);
-        Ok(())
+    /// Closes a row. The entry count fits `PetscInt` (checked before the row was split).
+    fn end_row(&mut self) {
+        self.row_offsets.push(self.columns.len() as Index);
     }
 }
 
@@ -138,59 +165,97 @@ pub struct DistMatrix {
 
 impl DistMatrix {
     /// The square matrix whose rows owned by this rank are `rows`, every rank's rows its
-    /// own contiguous range in rank order (a rank without rows may give any first row). Checks that the ranks' ranges tile the matrix and
-    /// every off-diagonal column against the global size. Collective.
+    /// own contiguous range in rank order (a rank without rows may give any first row).
+    /// Collective, checks included: a refused row, a missing row, a range that does not
+    /// follow the lower ranks' or a column past the global size on any rank is an error on
+    /// every rank.
     pub fn from_rows<C>(comm: &C, rows: MatrixRows) -> Result<DistMatrix>
     where
         C: AsRaw<Raw = mpi::ffi::MPI_Comm> + Communicator + CommunicatorCollectives,
     {
         let local_rows = rows.len();
-        if local_rows != rows.row_count {
-            return Err(Error::Argument(format!(
+        let mut refusal = rows.refusal.clone();
+        if refusal.is_none() && local_rows != rows.row_count {
+            refusal = Some(format!(
                 "{local_rows} rows pushed of the {} from global row {}",
                 rows.row_count, rows.first_row
-            )));
+            ));
         }
-        let mut counts = vec![0u64; comm.size() as usize];
-        comm.all_gather_into(&(local_rows as u64), &mut counts[..]);
-        let mut row_layout = Vec::with_capacity(counts.len() + 1);
+        let column_end = rows
+            .off_diagonal
+            .columns
+            .iter()
+            .max()
+            .map_or(0, |&c| c as u64 + 1);
+        // per rank: rows, first row, one past its largest off-diagonal column, refused
+        let mine = [
+            local_rows as u64,
+            rows.first_row as u64,
+            column_end,
+            u64::from(refusal.is_some()),
+        ];
+        let size = comm.size() as usize;
+        let mut every = vec![0u64; mine.len() * size];
+        comm.all_gather_into(&mine[..], &mut every[..]);
+        let mut row_layout = Vec::with_capacity(size + 1);
         row_layout.push(0usize);
-        for &count in &counts {
-            row_layout.push(row_layout.last().copied().unwrap_or(0) + count as usize);
+        for rank in every.chunks(mine.len()) {
+            row_layout.push(row_layout.last().copied().unwrap_or(0) + rank[0] as usize);
+        }
+        let global_rows = row_layout[size];
+        // The same verdict on every rank (from the gathered figures), this rank's own reason
+        // where it is the one that refused.
+        let verdict = every
+            .chunks(mine.len())
+            .enumerate()
+            .find_map(|(rank, figures)| {
+                let own = rank == comm.rank() as usize;
+                if figures[3] == 1 {
+                    Some(match (&refusal, own) {
+                        (Some(reason), true) => reason.clone(),
+                        _ => format!("rank {rank} refused one of its matrix rows"),
+                    })
+                } else if figures[0] > 0 && figures[1] as usize != row_layout[rank] {
+                    Some(format!(
+                        "rank {rank}'s rows start at global row {} but the lower ranks own {}",
+                        figures[1], row_layout[rank]
+                    ))
+                } else if figures[2] > global_rows as u64 {
+                    Some(format!(
+                        "rank {rank} has a column {} outside the {global_rows} columns",
+                        figures[2] - 1
+                    ))
+                } else {
+                    None
+                }
+            });
+        if let Some(reason) = verdict {
+            return Err(Error::Argument(format!("matrix rows: {reason}")));
         }
         let row_start = row_layout[comm.rank() as usize];
-        let global_rows = *row_layout.last().unwrap_or(&0);
-        if local_rows > 0 && row_start != rows.first_row as usize {
-            return Err(Error::Argument(format!(
-                "rows from global row {} but the lower ranks own {row_start} rows",
-                rows.first_row
-            )));
-        }
-        let (m, global) = (to_index(local_rows)?, to_index(global_rows)?);
-        if let Some(column) = rows.off_diagonal.columns.iter().find(|&&c| c >= global) {
-            return Err(Error::Argument(format!(
-                "column {column} outside the {global} columns"
-            )));
-        }
+        let (m, global) = (local_rows as Index, to_index(global_rows)?);
         let MatrixRows {
             diagonal,
             off_diagonal,
             ..
         } = rows;
 
-        // Declared before the matrix: if a call below fails, the matrix is dropped (and
-        // destroyed) first, and only then the arrays it points into.
+        // Declared before the matrix: if getting its blocks fails, the matrix is dropped (and
+        // destroyed) first, and only then the arrays it points into; once an array is given
+        // to its block, the block's container frees it (or, if that failed, it is leaked).
         let mut diagonal = Box::new(diagonal);
         let mut off_diagonal = Box::new(off_diagonal);
         let mut raw: ffi::Mat = std::ptr::null_mut();
-        let single = comm.size() == 1;
+        let one_rank = comm.size() == 1;
         // SAFETY: the arrays are valid compressed-row arrays of `m` rows (offsets from 0,
         // non-decreasing, ending at the entry count; diagonal columns in 0..m, off-diagonal
-        // ones in 0..global and outside start..end), live on the heap (their Box may move,
-        // the buffers do not), and outlive the matrix: they go to containers composed on its
-        // blocks below, or are dropped after it.
+        // ones in 0..global, outside this rank's rows, increasing: checked above and by
+        // `MatrixRows`), live on the heap (their Box may move, the buffers do not), are not
+        // read by us again (PETSc rewrites the off-diagonal columns in place), and outlive
+        // the matrix: they go to containers composed on its blocks below, or are dropped
+        // after it.
         let created = unsafe {
-            if single {
+            if one_rank {
                 check(
                     "MatCreateSeqAIJWithArrays",
                     ffi::MatCreateSeqAIJWithArrays(
@@ -238,7 +303,7 @@ impl DistMatrix {
             row_layout,
         };
         let (mut diagonal_block, mut off_diagonal_block) = (raw, std::ptr::null_mut());
-        if !single {
+        if !one_rank {
             let mut column_map: *const Index = std::ptr::null();
             // SAFETY: valid MPIAIJ Mat; PETSc returns borrowed pointers to its blocks.
             check("MatMPIAIJGetSeqAIJ", unsafe {
@@ -250,42 +315,19 @@ impl DistMatrix {
                 )
             })?;
         }
-        hand_to_block(diagonal_block, c"chlmps-diagonal-arrays", diagonal)?;
-        if single {
-            drop(off_diagonal); // no off-diagonal block: nothing points into it
+        give_arrays_to_block(diagonal_block, c"chlmps-diagonal-arrays", diagonal)?;
+        if one_rank {
+            // no off-diagonal block (every column is this rank's): nothing points into it
+            debug_assert!(off_diagonal.columns.is_empty());
+            drop(off_diagonal);
         } else {
-            hand_to_block(
+            give_arrays_to_block(
                 off_diagonal_block,
                 c"chlmps-off-diagonal-arrays",
                 off_diagonal,
             )?;
         }
-        matrix.check_layout(comm.size() as usize)?;
         Ok(matrix)
-    }
-
-    /// Checks that PETSc's row ownership is the layout the rows were split by.
-    fn check_layout(&self, size: usize) -> Result<()> {
-        let mut ranges: *const Index = std::ptr::null();
-        // SAFETY: valid Mat; PETSc returns its own array of `size + 1` row starts, which
-        // lives as long as the matrix and is read here at once.
-        let petsc_layout: Vec<usize> = unsafe {
-            check(
-                "MatGetOwnershipRanges",
-                ffi::MatGetOwnershipRanges(self.raw, &mut ranges),
-            )?;
-            std::slice::from_raw_parts(ranges, size + 1)
-                .iter()
-                .map(|&r| r as usize)
-                .collect()
-        };
-        if petsc_layout != self.row_layout {
-            return Err(Error::Argument(format!(
-                "PETSc's row layout {petsc_layout:?} is not the rows' {:?}",
-                self.row_layout
-            )));
-        }
-        Ok(())
     }
 
     /// The first global row owned by this rank.
@@ -315,9 +357,13 @@ impl DistMatrix {
 
 /// Makes `arrays` owned by the PETSc matrix `block` (which points into them): a container
 /// composed on the block under `name` frees them when PETSc destroys the block. If a call
-/// fails the arrays are leaked, not freed, since the block still points into them (the run
-/// stops on the error).
-fn hand_to_block(block: ffi::Mat, name: &std::ffi::CStr, arrays: Box<BlockArrays>) -> Result<()> {
+/// before the compose fails the arrays are leaked, not freed, since the block still points
+/// into them (the run stops on the error).
+fn give_arrays_to_block(
+    block: ffi::Mat,
+    name: &std::ffi::CStr,
+    arrays: Box<BlockArrays>,
+) -> Result<()> {
     let context = Box::into_raw(arrays).cast::<c_void>();
     let self_comm = mpi::topology::SimpleCommunicator::self_comm();
     let mut container: ffi::PetscContainer = std::ptr::null_mut();
@@ -356,7 +402,7 @@ fn hand_to_block(block: ffi::Mat, name: &std::ffi::CStr, arrays: Box<BlockArrays
 /// The container's destructor: frees the arrays of a destroyed block.
 unsafe extern "C" fn free_block_arrays(context: *mut c_void) -> ffi::PetscErrorCode {
     // SAFETY: `context` is the `Box::into_raw` of a BlockArrays given to exactly one container
-    // (`hand_to_block`), which calls this once, when PETSc no longer reaches the arrays.
+    // (`give_arrays_to_block`), which calls this once, when PETSc no longer reaches the arrays.
     drop(unsafe { Box::from_raw(context.cast::<BlockArrays>()) });
     0
 }
@@ -378,11 +424,11 @@ mod tests {
     #[test]
     fn rows_are_split_into_the_owned_and_the_other_columns() {
         // rows 2..5 owned: columns 2, 3, 4 are the diagonal block's 0, 1, 2
-        let mut rows = MatrixRows::new(2, 3, 8).unwrap();
-        rows.push_row(&[0, 2, 4, 7], &[-1.0, 4.0, -2.0, -3.0])
-            .unwrap();
-        rows.push_row(&[], &[]).unwrap();
-        rows.push_row(&[3, 9], &[3.5, 0.5]).unwrap();
+        let mut rows = MatrixRows::new(2, 3, 8);
+        rows.push_row(2, &[0, 2, 4, 7], &[-1.0, 4.0, -2.0, -3.0]);
+        rows.push_row(3, &[], &[]);
+        rows.push_row(4, &[3, 9], &[3.5, 0.5]);
+        assert_eq!(rows.refusal, None);
         assert_eq!((rows.len(), rows.entry_count()), (3, 6));
         assert_eq!(rows.diagonal.row_offsets, [0, 2, 2, 3]);
         assert_eq!(rows.diagonal.columns, [0, 2, 1]);
@@ -392,17 +438,40 @@ mod tests {
         assert_eq!(rows.off_diagonal.values, [-1.0, -3.0, 0.5]);
     }
 
-    #[test]
-    fn rows_refuse_bad_columns_mismatched_lengths_and_extra_rows() {
-        let mut rows = MatrixRows::new(0, 1, 4).unwrap();
-        let message = |result: Result<()>| result.unwrap_err().to_string();
-        assert!(message(rows.push_row(&[3, 1], &[1.0, 2.0]))
-            .contains("global row 0: columns not strictly increasing (3 then 1)"));
-        assert!(message(rows.push_row(&[2, 2], &[1.0, 2.0])).contains("(2 then 2)"));
-        assert!(message(rows.push_row(&[-1, 2], &[1.0, 2.0])).contains("negative column -1"));
-        assert!(message(rows.push_row(&[0, 1], &[1.0])).contains("2 columns but 1 values"));
+    /// The reason a single bad row leaves, pushed as row 0 of one.
+    fn refusal(row: usize, columns: &[Index], values: &[f64]) -> String {
+        let mut rows = MatrixRows::new(0, 1, 4);
+        rows.push_row(row, columns, values);
         assert!(rows.is_empty(), "a refused row is not kept");
-        rows.push_row(&[0], &[1.0]).unwrap();
-        assert!(message(rows.push_row(&[0], &[1.0])).contains("more than the 1 rows from 0"));
+        rows.refusal.expect("the row is refused")
+    }
+
+    #[test]
+    fn rows_refuse_bad_columns_mismatched_lengths_and_rows_out_of_turn() {
+        assert_eq!(
+            refusal(0, &[3, 1], &[1.0, 2.0]),
+            "global row 0: columns not strictly increasing (3 then 1)"
+        );
+        assert!(refusal(0, &[2, 2], &[1.0, 2.0]).contains("(2 then 2)"));
+        assert!(refusal(0, &[-1, 2], &[1.0, 2.0]).contains("negative column -1"));
+        assert!(refusal(0, &[0, 1], &[1.0]).contains("2 columns but 1 values"));
+        assert!(refusal(1, &[0], &[1.0]).contains("global row 1 pushed where row 0 is next"));
+    }
+
+    #[test]
+    fn the_first_refusal_is_kept_and_later_rows_are_ignored() {
+        let mut rows = MatrixRows::new(0, 2, 4);
+        rows.push_row(0, &[0], &[1.0]);
+        rows.push_row(1, &[1, 0], &[1.0, 2.0]);
+        rows.push_row(1, &[1], &[1.0]);
+        assert_eq!(rows.len(), 1);
+        assert!(rows.refusal.unwrap().contains("(1 then 0)"));
+        let mut full = MatrixRows::new(0, 1, 4);
+        full.push_row(0, &[0], &[1.0]);
+        full.push_row(1, &[0], &[1.0]);
+        assert!(full
+            .refusal
+            .unwrap()
+            .contains("more than the 1 rows from 0"));
     }
 }

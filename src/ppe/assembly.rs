@@ -17,8 +17,8 @@
 //! goes to column c and `a_ij phi_j` to the right-hand side; entries of one column are summed,
 //! and a neighbour standing in for row i itself leaves `a_ij phi_j` alone.
 //!
-//! The rows are collected whole ([`MatrixRows`]) and handed to PETSc at once
-//! ([`DistMatrix::from_rows`]), which splits them into the diagonal and off-diagonal blocks.
+//! The rows are collected whole ([`MatrixRows`], which splits each into the diagonal and
+//! off-diagonal blocks) and handed to PETSc at once ([`DistMatrix::from_rows`]).
 
 use crate::neighbours::NeighbourList;
 use crate::operators::laplacian::Laplacian;
@@ -104,12 +104,12 @@ pub fn assemble_system(
         .unwrap_or(0);
     let mut rhs_values = rhs_base.to_vec();
     // Room for every neighbour of every row and the diagonal, an upper bound of the entries
-    // (pages past the ones written are never touched), so the arrays are never moved.
+    // (pages past the ones written are never touched), so the diagonal block never grows.
     let entry_bound = row_particles
         .iter()
         .map(|&i| neighbours.of(i).len() + 1)
         .sum();
-    let mut rows = MatrixRows::new(row_start as usize, row_particles.len(), entry_bound)?;
+    let mut rows = MatrixRows::new(row_start as usize, row_particles.len(), entry_bound);
     let identity = Matrix::identity();
     for (k, &i) in row_particles.iter().enumerate() {
         let nb = neighbours.of(i);
@@ -128,12 +128,6 @@ pub fn assemble_system(
             &mut scratch.coefficients,
         );
         let row = roles.global_row[i].expect("rows are unknown particles");
-        if row != row_start + k as Index {
-            return Err(petsc::Error::Argument(format!(
-                "owned row {k} is global row {row}, not {}",
-                row_start + k as Index
-            )));
-        }
         scratch.entries.clear();
         scratch.entries.push((row, shift + sum));
         for (&j, &a_ij) in nb.iter().zip(&scratch.coefficients) {
@@ -164,15 +158,9 @@ pub fn assemble_system(
                 scratch.values.push(value);
             }
         }
-        rows.push_row(&scratch.columns, &scratch.values)?;
+        rows.push_row(row as usize, &scratch.columns, &scratch.values);
     }
     let matrix = DistMatrix::from_rows(comm, rows)?;
-    if !row_particles.is_empty() && matrix.row_start() != row_start as usize {
-        return Err(petsc::Error::Argument(format!(
-            "global rows start at {row_start} but PETSc's layout gives this rank rows from {}",
-            matrix.row_start()
-        )));
-    }
     let mut rhs = DistVector::new(comm, row_particles.len())?;
     rhs.set_local(&rhs_values)?;
     Ok(PoissonSystem {

@@ -87,7 +87,7 @@ pub fn solve(
 
     let assembled = phases.time("assembly", || -> petsc::Result<_> {
         let mut rhs_values = vec![0.0; end - start];
-        let mut rows = MatrixRows::new(start, end - start, 5 * (end - start))?;
+        let mut rows = MatrixRows::new(start, end - start, 5 * (end - start));
         let mut entries: Vec<(Index, f64)> = Vec::with_capacity(5);
         let (mut columns, mut values): (Vec<Index>, Vec<f64>) = (Vec::new(), Vec::new());
         let inverse_h2 = 1.0 / (h * h);
@@ -110,7 +110,7 @@ pub fn solve(
                 columns.push(column);
                 values.push(value);
             }
-            rows.push_row(&columns, &values)?;
+            rows.push_row(row, &columns, &values);
             rhs_values[row - start] = rhs;
         }
         let matrix = DistMatrix::from_rows(comm, rows)?;
