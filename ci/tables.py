@@ -19,7 +19,9 @@ Usage: ci/tables.py [--check] [--full] [NAME ...]  (default: every table with ma
   --check   regenerate, but only report whether README.md is up to date (exit 1 if not)
   --full    also the slow runs: table1's d0 = 2.5 mm rows, the jets-fine, jets-fine-noise,
             jets-fine-seeds and jets-impact tables, and jets-surface's 2.5 mm rows (off by
-            default; --check compares against the default tables unless given --full too)
+            default). Without --full these rows read "not run", so `--check` alone reports
+            the README out of date wherever it holds them: read its diff (`ci/tables` then
+            `git diff README.md`), or check those tables with --full
 """
 
 import json
