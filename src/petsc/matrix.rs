@@ -152,13 +152,10 @@ impl BlockArrays {
     }
 }
 
-/// A square distributed AIJ matrix. Each rank owns a contiguous block of global rows
-/// (`row_start..row_start + local_rows`), in rank order.
+/// A square distributed AIJ matrix. Each rank owns a contiguous block of global rows, in
+/// rank order (`row_layout`).
 pub struct DistMatrix {
     raw: ffi::Mat,
-    row_start: usize,
-    local_rows: usize,
-    global_rows: usize,
     /// The first row of every rank, then the global row count (`size + 1` entries).
     row_layout: Vec<usize>,
 }
@@ -232,7 +229,6 @@ impl DistMatrix {
         if let Some(reason) = verdict {
             return Err(Error::Argument(format!("matrix rows: {reason}")));
         }
-        let row_start = row_layout[comm.rank() as usize];
         let (m, global) = (local_rows as Index, to_index(global_rows)?);
         let MatrixRows {
             diagonal,
@@ -295,13 +291,7 @@ impl DistMatrix {
             std::mem::forget(off_diagonal);
             return Err(error);
         }
-        let matrix = DistMatrix {
-            raw,
-            row_start,
-            local_rows,
-            global_rows,
-            row_layout,
-        };
+        let matrix = DistMatrix { raw, row_layout };
         let (mut diagonal_block, mut off_diagonal_block) = (raw, std::ptr::null_mut());
         if !one_rank {
             let mut column_map: *const Index = std::ptr::null();
@@ -330,16 +320,6 @@ impl DistMatrix {
         Ok(matrix)
     }
 
-    /// The first global row owned by this rank.
-    pub fn row_start(&self) -> usize {
-        self.row_start
-    }
-
-    /// The number of rows owned by this rank.
-    pub fn local_rows(&self) -> usize {
-        self.local_rows
-    }
-
     /// The first row of every rank, then the global row count (the same on every rank).
     pub fn row_layout(&self) -> &[usize] {
         &self.row_layout
@@ -347,7 +327,7 @@ impl DistMatrix {
 
     /// The number of rows of the whole matrix.
     pub fn global_rows(&self) -> usize {
-        self.global_rows
+        self.row_layout[self.row_layout.len() - 1]
     }
 
     pub(crate) fn raw(&self) -> ffi::Mat {

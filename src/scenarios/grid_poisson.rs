@@ -82,33 +82,30 @@ pub fn solve(
     let (start, end) = block_range(unknowns, comm.rank() as usize, comm.size() as usize);
     let node_of_row = |row: usize| (row % m + 1, row / m + 1);
     let row_of_node = |i: usize, j: usize| (j - 1) * m + (i - 1);
-    let neighbours = |i: usize, j: usize| [(i - 1, j), (i + 1, j), (i, j - 1), (i, j + 1)];
+    let stencil = |i: usize, j: usize| [(i, j - 1), (i - 1, j), (i, j), (i + 1, j), (i, j + 1)];
     let is_interior = |i: usize, j: usize| i >= 1 && i <= m && j >= 1 && j <= m;
 
     let assembled = phases.time("assembly", || -> petsc::Result<_> {
         let mut rhs_values = vec![0.0; end - start];
         let mut rows = MatrixRows::new(start, end - start, 5 * (end - start));
-        let mut entries: Vec<(Index, f64)> = Vec::with_capacity(5);
         let (mut columns, mut values): (Vec<Index>, Vec<f64>) = (Vec::new(), Vec::new());
         let inverse_h2 = 1.0 / (h * h);
         for row in start..end {
             let (i, j) = node_of_row(row);
-            entries.clear();
-            entries.push((row as Index, 4.0 * inverse_h2));
+            columns.clear();
+            values.clear();
             let mut rhs = -laplacian_of_exact(solution_kind, side, i as f64 * h, j as f64 * h);
-            for (a, b) in neighbours(i, j) {
-                if is_interior(a, b) {
-                    entries.push((row_of_node(a, b) as Index, -inverse_h2));
+            // the 5-point stencil in increasing column order, the row itself in the middle
+            for (a, b) in stencil(i, j) {
+                if (a, b) == (i, j) {
+                    columns.push(row as Index);
+                    values.push(4.0 * inverse_h2);
+                } else if is_interior(a, b) {
+                    columns.push(row_of_node(a, b) as Index);
+                    values.push(-inverse_h2);
                 } else {
                     rhs += inverse_h2 * exact(a, b);
                 }
-            }
-            entries.sort_unstable_by_key(|&(column, _)| column);
-            columns.clear();
-            values.clear();
-            for &(column, value) in &entries {
-                columns.push(column);
-                values.push(value);
             }
             rows.push_row(row, &columns, &values);
             rhs_values[row - start] = rhs;
