@@ -19,9 +19,10 @@ Usage: ci/tables.py [--check] [--full] [NAME ...]  (default: every table with ma
   --check   regenerate, but only report whether README.md is up to date (exit 1 if not)
   --full    also the slow runs: table1's d0 = 2.5 mm rows, the jets-fine, jets-fine-noise,
             jets-fine-seeds and jets-impact tables, and jets-surface's 2.5 mm rows (off by
-            default). Without --full these rows read "not run", so `--check` alone reports
-            the README out of date wherever it holds them: read its diff (`ci/tables` then
-            `git diff README.md`), or check those tables with --full
+            default). Without --full these rows are generated as "not run (`ci/tables NAME
+            --full`)": written so, they replace the README's; with --check they are not
+            compared (the README's row at that place is kept, if its leading cells agree),
+            and the check says how many rows and tables it left unchecked
 """
 
 import json
@@ -137,6 +138,27 @@ TABLES = {
 FLAGS = ("--check", "--full")
 
 MARKERS = re.compile(r"<!-- table:([a-z0-9-]+) -->\n.*?<!-- /table:\1 -->", re.DOTALL)
+# What a table generator writes in place of a row (or a whole table) it ran without --full.
+NOT_RUN = re.compile(r"[Nn]ot run \(`ci/tables [a-z0-9-]+ --full`\)")
+
+
+def masked_not_run(generated, current):
+    """`generated` (a table made without --full) with each "not run" row replaced by the row
+    of `current` (the README's) at the same place, when that row's cells before the "not
+    run" are the same ones; with the count of rows so taken on trust. A table generated as a
+    whole "Not run" is `current` itself. Any other difference is left for the check to see."""
+    if NOT_RUN.fullmatch(generated.strip().rstrip(".")):
+        return current, 1, True
+    lines, current_lines = generated.split("\n"), current.split("\n")
+    if len(lines) != len(current_lines):
+        return generated, 0, False
+    unchecked = 0
+    for k, line in enumerate(lines):
+        match = NOT_RUN.search(line)
+        if match and current_lines[k].startswith(line[:match.start()]):
+            lines[k] = current_lines[k]
+            unchecked += 1
+    return "\n".join(lines), unchecked, False
 
 
 def main(argv):
@@ -178,10 +200,24 @@ def main(argv):
             README.write_text(MARKERS.sub(replace, README.read_text()))
             print(f"ci/tables: updated {name} in README.md", file=sys.stderr)
     if check:
+        unchecked_rows, unchecked_tables = 0, []
+        if not tank_tables.FULL:
+            current = {m.group(1): m.group(0) for m in MARKERS.finditer(text)}
+            for name in generated:
+                body = current[name].split("\n", 1)[1].rsplit("<!-- /table:", 1)[0]
+                generated[name], rows, whole = masked_not_run(generated[name], body)
+                unchecked_rows += rows if not whole else 0
+                if whole:
+                    unchecked_tables.append(name)
         if MARKERS.sub(replace, text) != text:
             print("ci/tables: README.md is out of date; run ci/tables", file=sys.stderr)
             return 1
-        print("ci/tables: README.md is up to date", file=sys.stderr)
+        left = ""
+        if unchecked_rows or unchecked_tables:
+            left = (f" (not checked without --full: {unchecked_rows} row(s)"
+                    + (f" and the tables {', '.join(unchecked_tables)}" if unchecked_tables
+                       else "") + ")")
+        print(f"ci/tables: README.md is up to date{left}", file=sys.stderr)
         return 0
     return 0
 

@@ -126,7 +126,8 @@ def table1():
             for scheme in ("hl", "chl"):
                 lines.append(row([f"{d0:g}", scheme.upper(), "not run (`ci/tables table1 --full`)",
                                   "-", pa(paper[scheme]), "-", "-", "-", "-"]))
-            ratios.append(row([f"{d0:g}", "-", "-", ratio(paper["hl"], paper["chl"])]))
+            ratios.append(row([f"{d0:g}", "not run (`ci/tables table1 --full`)", "-",
+                               ratio(paper["hl"], paper["chl"])]))
             continue
         by_scheme = {}
         for scheme in ("hl", "chl"):
