@@ -1,10 +1,12 @@
 //! Bad input and failing solves: each class of bad case file gives one clear message (file,
 //! line where known, field, reason) from rank 0 only and exit code 2 under `mpirun -n 2`, with
-//! no output directory; a PETSc error ends every rank, without a hang; a diverged solve exits 4.
+//! no output directory; a PETSc error ends every rank, without a hang; a diverged solve exits 4;
+//! a failure on one rank alone, while the other waits for it in the step's exchanges, aborts
+//! the job after `--peer-timeout` instead of hanging it.
 
 mod common;
 
-use common::{chlmps, mpirun, repo_root, scratch_dir, write_case, Finished};
+use common::{chlmps, mpirun, mpirun_with_env, repo_root, scratch_dir, write_case, Finished};
 use std::path::Path;
 use std::time::Duration;
 
@@ -269,6 +271,52 @@ fn a_diverged_solve_exits_4_and_says_why() {
         &finished,
         "KSP solve (ppe_) diverged: ",
         &["DIVERGED_ITS", "after 1 iterations"],
+    );
+    assert!(!out.join("summary.json").exists(), "summary.json");
+}
+
+#[test]
+fn a_failure_on_one_rank_alone_aborts_the_job_instead_of_hanging() {
+    let dir = scratch_dir("stranded-failure");
+    let case = std::fs::read_to_string(repo_root().join("cases/hydrostatic.toml"))
+        .expect("read case")
+        .replace("d0 = 0.005 ", "d0 = 0.02 ");
+    let case = write_case(&dir, "tank.toml", &case);
+    let out = dir.join("out");
+    let out_str = out.display().to_string();
+    let args = [
+        "run",
+        &case,
+        "--out",
+        &out_str,
+        "--quiet",
+        "--peer-timeout",
+        "2",
+    ];
+    // rank 1 fails step 3 before it starts; rank 0 goes into the step's particle exchange
+    // and waits there for rank 1, which never comes
+    let finished = mpirun_with_env(2, &[("CHLMPS_FAIL_AT", "1:3")], &args, LIMIT);
+    assert!(!finished.timed_out, "hung: {}", finished.describe());
+    assert!(finished.survivors.is_empty(), "{}", finished.describe());
+    assert_eq!(finished.code, Some(4), "{}", finished.describe());
+    let message = finished
+        .stderr
+        .lines()
+        .find(|line| line.starts_with("error (rank 1): "))
+        .unwrap_or_else(|| panic!("no message from rank 1: {}", finished.describe()));
+    for needle in [
+        "step 3, t = ",
+        "a failure injected on rank 1 (CHLMPS_FAIL_AT)",
+        "dump-step-3-rank-1.csv",
+        "did not reach the end of the step within 2 s",
+        "aborting the MPI job",
+    ] {
+        assert!(message.contains(needle), "`{needle}` not in: {message}");
+    }
+    assert!(out.join("dump-step-3-rank-1.csv").exists(), "rank 1's dump");
+    assert!(
+        !out.join("dump-step-3-rank-0.csv").exists(),
+        "rank 0 never got there"
     );
     assert!(!out.join("summary.json").exists(), "summary.json");
 }

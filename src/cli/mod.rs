@@ -79,6 +79,22 @@ struct RunArgs {
     /// Flow cases: time the last M steps (summary.json's `results.step_timing`).
     #[arg(long, value_name = "M", default_value_t = crate::scenarios::flow_meter::DEFAULT_TIMED_STEPS)]
     timed_steps: usize,
+    /// Flow cases: how long a rank that has failed in a step (a PETSc error, a blow-up)
+    /// waits for the other ranks to reach the end of that step. A failure on one rank alone
+    /// can leave the others waiting for it in a collective call: after this long it prints
+    /// its failure and aborts the MPI job (exit 4) instead of waiting for ever.
+    #[arg(long, value_name = "SECONDS", default_value_t = 60.0, value_parser = positive_seconds)]
+    peer_timeout: f64,
+}
+
+/// `--peer-timeout`: a finite number of seconds above 0.
+fn positive_seconds(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(seconds) if seconds.is_finite() && seconds > 0.0 => Ok(seconds),
+        _ => Err(format!(
+            "expected a number of seconds above 0, got {text:?}"
+        )),
+    }
 }
 
 /// Why a run stopped early, and the exit code that says so.

@@ -53,6 +53,10 @@ pub fn owned_sorted_by_id(particles: &Particles) -> Particles {
     sorted
 }
 
+/// The exit code of a job aborted by [`Domain::any_failure`]: that of a diverged run (the
+/// failures it meets are a step's).
+pub const STRANDED_EXIT_CODE: i32 = 4;
+
 /// What the physics needs of the decomposition.
 pub trait Domain {
     /// Moves particles to their owners and rebuilds the halo copies (positions, velocities,
@@ -77,6 +81,18 @@ pub trait Domain {
     /// Whether any rank says yes.
     fn any(&self, flag: bool) -> bool {
         self.max(if flag { 1.0 } else { 0.0 }) > 0.5
+    }
+    /// Whether any rank has failed this step: a collective call that every rank makes at the
+    /// same point of each step, `failure` being this rank's own, the whole message it would
+    /// report. A failure raised on one rank alone (a PETSc error inside a collective
+    /// operation, a neighbour search refusing a position) leaves the others waiting in a
+    /// collective call this rank has left, where they would wait for ever: so a rank with a
+    /// failure waits for the others at most `patience`, then prints its failure, says that
+    /// the other ranks did not come, and aborts the MPI job with [`STRANDED_EXIT_CODE`]
+    /// (it does not return). A rank without one waits as long as it takes: either its peers
+    /// come, or the abort ends it.
+    fn any_failure(&self, failure: Option<&str>, _patience: std::time::Duration) -> bool {
+        failure.is_some()
     }
     /// The message of the lowest rank that has one, with that rank, on every rank (a
     /// collective call: every rank calls it, with or without a message).

@@ -28,14 +28,14 @@ use super::exchange::{
     pack_u64, unpack, Plan, RECORD_F64, RECORD_U64,
 };
 use super::slabs::{imbalance, quantile_cuts, regular_sample, Slabs};
-use super::{nearest_candidate, owned_sorted_by_id, Candidate, Domain};
+use super::{nearest_candidate, owned_sorted_by_id, Candidate, Domain, STRANDED_EXIT_CODE};
 use crate::particles::{Particles, Vector, DIM};
 use crate::petsc::Index;
 use mpi::collective::SystemOperation;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
 use serde::Serialize;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// How the particles are laid out before the first step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -80,6 +80,9 @@ pub struct DomainReport {
 /// The slab decomposition over a communicator (see the module docs).
 pub struct MpiDomain {
     comm: SimpleCommunicator,
+    /// A communicator of its own for [`Domain::any_failure`], whose non-blocking reduction
+    /// can then never be matched with a collective call of the particle exchange.
+    failure_comm: SimpleCommunicator,
     slabs: Slabs,
     threshold: f64,
     /// Imbalance right after the last balance.
@@ -103,6 +106,7 @@ impl MpiDomain {
         let size = comm.size() as usize;
         MpiDomain {
             comm: comm.duplicate(),
+            failure_comm: comm.duplicate(),
             slabs: Slabs::all_on_first(size),
             threshold: 1.1,
             settled: 1.0,
@@ -401,6 +405,48 @@ impl Domain for MpiDomain {
 
     fn ranks(&self) -> usize {
         self.counts.len()
+    }
+
+    /// A non-blocking max-reduction of the failure flags (`MPI_Iallreduce`; every rank uses
+    /// the non-blocking form, which does not match a blocking one). A rank without a failure
+    /// waits for it to complete; a rank with one tests it every millisecond until `patience`
+    /// has passed, then aborts the job (`MPI_Abort` ends every rank, those waiting in a
+    /// collective call included). The request is never left incomplete: the abort comes
+    /// first.
+    fn any_failure(&self, failure: Option<&str>, patience: Duration) -> bool {
+        let mine = i32::from(failure.is_some());
+        let mut any = 0i32;
+        mpi::request::scope(|scope| {
+            let mut request = self.failure_comm.immediate_all_reduce_into(
+                scope,
+                &mine,
+                &mut any,
+                SystemOperation::max(),
+            );
+            let Some(message) = failure else {
+                request.wait();
+                return;
+            };
+            let started = Instant::now();
+            loop {
+                match request.test() {
+                    Ok(_) => return,
+                    Err(pending) => request = pending,
+                }
+                if started.elapsed() >= patience {
+                    eprintln!(
+                        "error (rank {}): {message}; the other ranks did not reach the end of \
+                         the step within {} s (a failure on this rank alone, while they wait \
+                         for it in a collective call): aborting the MPI job",
+                        self.rank(),
+                        patience.as_secs_f64()
+                    );
+                    self.failure_comm.abort(STRANDED_EXIT_CODE);
+                }
+                std::thread::sleep(Duration::from_millis(1));
+            }
+        });
+        any > 0
     }
 
     fn first_message(&self, local: Option<&str>) -> Option<(usize, String)> {

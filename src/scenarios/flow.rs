@@ -108,6 +108,9 @@ pub struct RunControls {
     pub stop: StopRequest,
     /// `--max-steps` and `--timed-steps` ([`super::flow_meter`]).
     pub limits: RunLimits,
+    /// `--peer-timeout`: how long a rank that has failed waits at the end of the step for
+    /// the others before it aborts the job ([`Domain::any_failure`]).
+    pub peer_patience: std::time::Duration,
 }
 
 impl ProbeSeries {
@@ -285,6 +288,26 @@ pub fn run(
         .ok()
         .and_then(|v| v.parse().ok())
         .filter(|&v: &f64| v > 0.0);
+    // Testing: CHLMPS_FAIL_AT=<rank>:<step> fails that step on that rank alone, before the
+    // step starts, while the other ranks go on into its exchanges: the failure that
+    // Domain::any_failure must not leave them waiting on (tests/bad_input.rs).
+    let injected_failure_step = match std::env::var("CHLMPS_FAIL_AT") {
+        Err(_) => None,
+        Ok(value) => {
+            let parsed = value.split_once(':').and_then(|(rank, step)| {
+                Some((
+                    rank.trim().parse::<i32>().ok()?,
+                    step.trim().parse::<usize>().ok()?,
+                ))
+            });
+            let Some((rank, step)) = parsed else {
+                return Err(FlowFailure::Input(format!(
+                    "CHLMPS_FAIL_AT: expected <rank>:<step> (two whole numbers), got {value:?}"
+                )));
+            };
+            (rank == comm.rank()).then_some(step)
+        }
+    };
     let output = &case.output;
     let checkpointing = output.checkpoint_steps > 0 || output.checkpoint_minutes > 0.0;
     let mut last_checkpoint: Option<(String, usize)> = None;
@@ -318,6 +341,11 @@ pub fn run(
             Err(format!(
                 "the time step (eq. 28) fell to {courant_dt:.3e} s, below {DT_COLLAPSE_FRACTION:e} \
                  dt_max: the largest particle speed is {max_speed:.3e} m/s"
+            ))
+        } else if injected_failure_step == Some(step) {
+            Err(format!(
+                "a failure injected on rank {} (CHLMPS_FAIL_AT)",
+                comm.rank()
             ))
         } else {
             Ok(projection.step(comm, &mut particles, &mut domain, t, dt, phases))
@@ -368,9 +396,24 @@ pub fn run(
         // A blow-up seen by any rank stops every rank at the same step: each dumps its
         // particles and all return the same failure, the reason of the lowest rank that saw
         // one (named when it is not rank 0), so that no rank is left waiting in the next
-        // collective call and rank 0's message is complete.
-        if domain.any(failure.is_some()) {
-            let dump_written = write_dump(out_dir, step, comm.rank(), &particles).is_ok();
+        // collective call and rank 0's message is complete. A rank that failed dumps first:
+        // if the others never come (a failure on this rank alone, while they wait for it in
+        // a collective call), `any_failure` reports it with this message and aborts the job.
+        let own_dump = failure
+            .as_ref()
+            .map(|_| write_dump(out_dir, step, comm.rank(), &particles));
+        let stranded_message = failure.as_ref().map(|reason| {
+            let dump = match &own_dump {
+                Some(Ok(path)) => format!("this rank's particles dumped to {}", path.display()),
+                _ => "this rank's particles could not be dumped".to_string(),
+            };
+            format!("step {step}, t = {:.6e} s: {reason}; {dump}", t + dt)
+        });
+        if domain.any_failure(stranded_message.as_deref(), controls.peer_patience) {
+            let dump_written = match own_dump {
+                Some(written) => written.is_ok(),
+                None => write_dump(out_dir, step, comm.rank(), &particles).is_ok(),
+            };
             let dump_failures = domain.sum(if dump_written { 0.0 } else { 1.0 });
             let dumps = format!(
                 "{}/dump-step-{step}-rank-*.csv{}",
