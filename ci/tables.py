@@ -19,10 +19,10 @@ Usage: ci/tables.py [--check] [--full] [NAME ...]  (default: every table with ma
   --check   regenerate, but only report whether README.md is up to date (exit 1 if not)
   --full    also the slow runs: table1's d0 = 2.5 mm rows, the jets-fine, jets-fine-noise,
             jets-fine-seeds and jets-impact tables, and jets-surface's 2.5 mm rows (off by
-            default). Without --full these rows are generated as "not run (`ci/tables NAME
-            --full`)": written so, they replace the README's; with --check they are not
-            compared (the README's row at that place is kept, if its leading cells agree),
-            and the check says how many rows and tables it left unchecked
+            default). Without --full these rows are not run: each keeps the README's row
+            at its place (if their leading cells agree; a table made only with --full is
+            kept whole), so neither a rewrite nor --check touches them, and both say how
+            many rows and tables they left as they were
 """
 
 import json
@@ -35,6 +35,7 @@ from pathlib import Path
 from tanktables import impact as impact_tables
 from tanktables import jets as jet_tables
 from tanktables import noise_scale as noise_scale_tables
+from tanktables import overview as overview_table
 from tanktables import surface as surface_tables
 from tanktables import tables as tank_tables
 
@@ -134,6 +135,8 @@ TABLES = {
     "noise-scale": noise_scale_tables.noise_scale,
     "jets-impact": impact_tables.jets_impact,
     "jets-surface": surface_tables.jets_surface,
+    # made last, from the README's other tables as they stand then (see main)
+    "overview": overview_table.overview,
 }
 FLAGS = ("--check", "--full")
 
@@ -142,13 +145,20 @@ MARKERS = re.compile(r"<!-- table:([a-z0-9-]+) -->\n.*?<!-- /table:\1 -->", re.D
 NOT_RUN = re.compile(r"[Nn]ot run \(`ci/tables [a-z0-9-]+ --full`\)")
 
 
+def table_body(text, name):
+    """The text between the markers of table `name` in `text` ("" without them)."""
+    name = re.escape(name)
+    match = re.search(rf"<!-- table:{name} -->\n(.*?)<!-- /table:{name} -->", text, re.DOTALL)
+    return match.group(1) if match else ""
+
+
 def masked_not_run(generated, current):
     """`generated` (a table made without --full) with each "not run" row replaced by the row
     of `current` (the README's) at the same place, when that row's cells before the "not
     run" are the same ones; with the count of rows so taken on trust. A table generated as a
     whole "Not run" is `current` itself. Any other difference is left for the check to see."""
     if NOT_RUN.fullmatch(generated.strip().rstrip(".")):
-        return current, 1, True
+        return (current, 1, True) if current.strip() else (generated, 0, False)
     lines, current_lines = generated.split("\n"), current.split("\n")
     if len(lines) != len(current_lines):
         return generated, 0, False
@@ -182,6 +192,9 @@ def main(argv):
     if missing:
         sys.exit(f"ci/tables: README.md has no markers for {', '.join(missing)}")
     selected = names or present
+    # the overview reads the other tables: made after them, from the README as they leave it
+    selected = [n for n in selected if n != "overview"] + (["overview"] if "overview" in
+                                                            selected else [])
     generated = {}
 
     def replace(match):
@@ -190,35 +203,41 @@ def main(argv):
             return match.group(0)
         return f"<!-- table:{name} -->\n{generated[name]}<!-- /table:{name} -->"
 
+    kept_rows, kept_tables = 0, []
     for name in selected:
         print(f"ci/tables: {name}", file=sys.stderr)
-        generated[name] = TABLES[name]()
+        if name == "overview":
+            # from the tables as they now stand: in the README already, or in memory for
+            # --check
+            generated[name] = TABLES[name](MARKERS.sub(replace, text) if check
+                                           else README.read_text())
+        else:
+            generated[name] = TABLES[name]()
+        if not tank_tables.FULL:
+            # rows (or tables) made only with --full keep the README's
+            current = table_body(README.read_text() if not check else text, name)
+            generated[name], rows, whole = masked_not_run(generated[name], current)
+            kept_rows += 0 if whole else rows
+            kept_tables += [name] if whole else []
         if not check:
             # each table lands as soon as it is made, into the README as it is now (read
             # afresh: a long --full run neither loses the tables made before an interruption
             # nor overwrites edits made to the prose meanwhile)
             README.write_text(MARKERS.sub(replace, README.read_text()))
             print(f"ci/tables: updated {name} in README.md", file=sys.stderr)
+    kept = ""
+    if kept_rows or kept_tables:
+        kept = (f" ({'not checked' if check else 'kept as they were'} without --full: "
+                f"{kept_rows} row(s)"
+                + (f" and the tables {', '.join(kept_tables)}" if kept_tables else "") + ")")
     if check:
-        unchecked_rows, unchecked_tables = 0, []
-        if not tank_tables.FULL:
-            current = {m.group(1): m.group(0) for m in MARKERS.finditer(text)}
-            for name in generated:
-                body = current[name].split("\n", 1)[1].rsplit("<!-- /table:", 1)[0]
-                generated[name], rows, whole = masked_not_run(generated[name], body)
-                unchecked_rows += rows if not whole else 0
-                if whole:
-                    unchecked_tables.append(name)
         if MARKERS.sub(replace, text) != text:
             print("ci/tables: README.md is out of date; run ci/tables", file=sys.stderr)
             return 1
-        left = ""
-        if unchecked_rows or unchecked_tables:
-            left = (f" (not checked without --full: {unchecked_rows} row(s)"
-                    + (f" and the tables {', '.join(unchecked_tables)}" if unchecked_tables
-                       else "") + ")")
-        print(f"ci/tables: README.md is up to date{left}", file=sys.stderr)
+        print(f"ci/tables: README.md is up to date{kept}", file=sys.stderr)
         return 0
+    if kept:
+        print(f"ci/tables: done{kept}", file=sys.stderr)
     return 0
 
 
