@@ -308,7 +308,7 @@ fn a_failure_on_one_rank_alone_aborts_the_job_instead_of_hanging() {
         "step 3, t = ",
         "a failure injected on rank 1 (CHLMPS_FAIL_AT)",
         "dump-step-3-rank-1.csv",
-        "did not reach the end of the step within 2 s",
+        "did not reach the end of this step within 2 s (--peer-timeout)",
         "aborting the MPI job",
     ] {
         assert!(message.contains(needle), "`{needle}` not in: {message}");

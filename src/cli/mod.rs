@@ -83,14 +83,15 @@ struct RunArgs {
     /// waits for the other ranks to reach the end of that step. A failure on one rank alone
     /// can leave the others waiting for it in a collective call: after this long it prints
     /// its failure and aborts the MPI job (exit 4) instead of waiting for ever.
-    #[arg(long, value_name = "SECONDS", default_value_t = 60.0, value_parser = positive_seconds)]
-    peer_timeout: f64,
+    #[arg(long, value_name = "SECONDS", default_value = "60", value_parser = positive_seconds)]
+    peer_timeout: std::time::Duration,
 }
 
-/// `--peer-timeout`: a finite number of seconds above 0.
-fn positive_seconds(text: &str) -> Result<f64, String> {
+/// `--peer-timeout`: a number of seconds above 0 that a `Duration` holds.
+fn positive_seconds(text: &str) -> Result<std::time::Duration, String> {
     match text.parse::<f64>() {
-        Ok(seconds) if seconds.is_finite() && seconds > 0.0 => Ok(seconds),
+        Ok(seconds) if seconds > 0.0 => std::time::Duration::try_from_secs_f64(seconds)
+            .map_err(|_| format!("{text} seconds is more than a duration can hold")),
         _ => Err(format!(
             "expected a number of seconds above 0, got {text:?}"
         )),
@@ -118,7 +119,10 @@ impl Failure {
         match self {
             Failure::Input(_) => 2,
             Failure::Io(_) => 1,
-            Failure::Petsc(crate::petsc::Error::Diverged { .. }) | Failure::Diverged(_) => 4,
+            // the exit code of a job that the failure check aborts, too
+            Failure::Petsc(crate::petsc::Error::Diverged { .. }) | Failure::Diverged(_) => {
+                crate::domain::STRANDED_EXIT_CODE
+            }
             Failure::Petsc(_) => 3,
             Failure::Interrupted(_) => 5,
         }
@@ -179,5 +183,19 @@ pub fn main() -> i32 {
         }
         Command::Run(run_args) => run::run_command(&run_args, &split.petsc),
         Command::Plot(plot_args) => plot::plot_command(&plot_args),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::positive_seconds;
+    use std::time::Duration;
+
+    #[test]
+    fn peer_timeout_takes_positive_seconds_a_duration_holds() {
+        assert_eq!(positive_seconds("2.5"), Ok(Duration::from_millis(2500)));
+        for bad in ["0", "-1", "nan", "inf", "1e30", "soon"] {
+            assert!(positive_seconds(bad).is_err(), "{bad} accepted");
+        }
     }
 }

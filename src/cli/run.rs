@@ -290,7 +290,7 @@ fn run_scenario(
                     max_steps: args.max_steps,
                     timed_steps: args.timed_steps,
                 },
-                peer_patience: std::time::Duration::from_secs_f64(args.peer_timeout),
+                peer_patience: args.peer_timeout,
             };
             let mut progress = Progress::new(show);
             let mut iterations = Vec::new();

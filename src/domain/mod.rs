@@ -54,8 +54,19 @@ pub fn owned_sorted_by_id(particles: &Particles) -> Particles {
 }
 
 /// The exit code of a job aborted by [`Domain::any_failure`]: that of a diverged run (the
-/// failures it meets are a step's).
+/// failures it meets are a step's), which `chlmps run` takes from here.
 pub const STRANDED_EXIT_CODE: i32 = 4;
+
+/// [`Domain::failure_report`]: the failure every rank reports.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FailureReport {
+    /// The lowest rank that failed.
+    pub rank: usize,
+    /// Its failure.
+    pub reason: String,
+    /// Ranks whose particle dump could not be written.
+    pub missing_dumps: usize,
+}
 
 /// What the physics needs of the decomposition.
 pub trait Domain {
@@ -90,14 +101,21 @@ pub trait Domain {
     /// failure waits for the others at most `patience`, then prints its failure, says that
     /// the other ranks did not come, and aborts the MPI job with [`STRANDED_EXIT_CODE`]
     /// (it does not return). A rank without one waits as long as it takes: either its peers
-    /// come, or the abort ends it.
+    /// come, or the abort ends it. (This default, for decompositions without peers, is the
+    /// plain reduction.)
     fn any_failure(&self, failure: Option<&str>, _patience: std::time::Duration) -> bool {
-        failure.is_some()
+        self.any(failure.is_some())
     }
-    /// The message of the lowest rank that has one, with that rank, on every rank (a
-    /// collective call: every rank calls it, with or without a message).
-    fn first_message(&self, local: Option<&str>) -> Option<(usize, String)> {
-        local.map(|message| (0, message.to_owned()))
+    /// After [`Domain::any_failure`] said yes, on every rank (collective, over the same
+    /// communicator as that check, whose order of calls a failed step cannot have upset): the
+    /// lowest rank with a failure, its message, and how many ranks could not write their
+    /// dump.
+    fn failure_report(&self, local: Option<&str>, dump_written: bool) -> FailureReport {
+        FailureReport {
+            rank: 0,
+            reason: local.unwrap_or_default().to_owned(),
+            missing_dumps: usize::from(!dump_written),
+        }
     }
     /// The number of ranks.
     fn ranks(&self) -> usize;

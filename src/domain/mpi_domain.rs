@@ -28,13 +28,16 @@ use super::exchange::{
     pack_u64, unpack, Plan, RECORD_F64, RECORD_U64,
 };
 use super::slabs::{imbalance, quantile_cuts, regular_sample, Slabs};
-use super::{nearest_candidate, owned_sorted_by_id, Candidate, Domain, STRANDED_EXIT_CODE};
+use super::{
+    nearest_candidate, owned_sorted_by_id, Candidate, Domain, FailureReport, STRANDED_EXIT_CODE,
+};
 use crate::particles::{Particles, Vector, DIM};
 use crate::petsc::Index;
 use mpi::collective::SystemOperation;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
 use serde::Serialize;
+use std::io::Write;
 use std::time::{Duration, Instant};
 
 /// How the particles are laid out before the first step.
@@ -434,10 +437,14 @@ impl Domain for MpiDomain {
                     Err(pending) => request = pending,
                 }
                 if started.elapsed() >= patience {
-                    eprintln!(
+                    // not eprintln!: a closed stderr must not panic here, with the request
+                    // still pending, before the abort
+                    let _ = writeln!(
+                        std::io::stderr(),
                         "error (rank {}): {message}; the other ranks did not reach the end of \
-                         the step within {} s (a failure on this rank alone, while they wait \
-                         for it in a collective call): aborting the MPI job",
+                         this step within {} s (--peer-timeout): they are presumably waiting \
+                         for this rank in a collective call it has left; aborting the MPI job \
+                         (exit {STRANDED_EXIT_CODE})",
                         self.rank(),
                         patience.as_secs_f64()
                     );
@@ -449,22 +456,34 @@ impl Domain for MpiDomain {
         any > 0
     }
 
-    fn first_message(&self, local: Option<&str>) -> Option<(usize, String)> {
+    /// Over the failure check's communicator: the lowest failed rank (min-reduction), the
+    /// missing dumps (sum), then that rank's message (two broadcasts: length, bytes).
+    fn failure_report(&self, local: Option<&str>, dump_written: bool) -> FailureReport {
         let size = self.counts.len();
         let mine = if local.is_some() { self.rank() } else { size };
         let mut first = size;
-        self.comm
+        self.failure_comm
             .all_reduce_into(&mine, &mut first, SystemOperation::min());
-        if first == size {
-            return None;
+        let mut missing_dumps = 0usize;
+        self.failure_comm.all_reduce_into(
+            &usize::from(!dump_written),
+            &mut missing_dumps,
+            SystemOperation::sum(),
+        );
+        let mut bytes = Vec::new();
+        if first < size {
+            let root = self.failure_comm.process_at_rank(first as i32);
+            bytes = local.map(|m| m.as_bytes().to_vec()).unwrap_or_default();
+            let mut length = bytes.len();
+            root.broadcast_into(&mut length);
+            bytes.resize(length, 0);
+            root.broadcast_into(&mut bytes[..]);
         }
-        let root = self.comm.process_at_rank(first as i32);
-        let mut bytes = local.map(|m| m.as_bytes().to_vec()).unwrap_or_default();
-        let mut length = bytes.len();
-        root.broadcast_into(&mut length);
-        bytes.resize(length, 0);
-        root.broadcast_into(&mut bytes[..]);
-        Some((first, String::from_utf8_lossy(&bytes).into_owned()))
+        FailureReport {
+            rank: first.min(size - 1),
+            reason: String::from_utf8_lossy(&bytes).into_owned(),
+            missing_dumps,
+        }
     }
 
     fn owns_point(&self, point: &Vector) -> bool {

@@ -26,6 +26,7 @@ use super::flow_meter::{peak_memory, PeakMemory, RunLimits, StepMeter, StepTimin
 use super::flow_probes::{
     analytic_pressure, probe_statistics, write_probe_csv, ProbeSeries, ProbeStatistics,
 };
+use super::step_failure::{failure_at_step_end, injected_failure_step, StepEnd};
 use crate::boundary::{OpenBoundaries, ParticleLedger};
 use crate::case::{Case, ProbeSampling};
 use crate::checkpoint::signals::StopRequest;
@@ -288,26 +289,7 @@ pub fn run(
         .ok()
         .and_then(|v| v.parse().ok())
         .filter(|&v: &f64| v > 0.0);
-    // Testing: CHLMPS_FAIL_AT=<rank>:<step> fails that step on that rank alone, before the
-    // step starts, while the other ranks go on into its exchanges: the failure that
-    // Domain::any_failure must not leave them waiting on (tests/bad_input.rs).
-    let injected_failure_step = match std::env::var("CHLMPS_FAIL_AT") {
-        Err(_) => None,
-        Ok(value) => {
-            let parsed = value.split_once(':').and_then(|(rank, step)| {
-                Some((
-                    rank.trim().parse::<i32>().ok()?,
-                    step.trim().parse::<usize>().ok()?,
-                ))
-            });
-            let Some((rank, step)) = parsed else {
-                return Err(FlowFailure::Input(format!(
-                    "CHLMPS_FAIL_AT: expected <rank>:<step> (two whole numbers), got {value:?}"
-                )));
-            };
-            (rank == comm.rank()).then_some(step)
-        }
-    };
+    let injected_failure_step = injected_failure_step(comm.rank())?;
     let output = &case.output;
     let checkpointing = output.checkpoint_steps > 0 || output.checkpoint_minutes > 0.0;
     let mut last_checkpoint: Option<(String, usize)> = None;
@@ -393,49 +375,20 @@ pub fn run(
             Ok(Err(StepFailure::Petsc(error))) => Some(error.to_string()),
             Ok(Err(StepFailure::NonFinite(what))) => Some(what),
         };
-        // A blow-up seen by any rank stops every rank at the same step: each dumps its
-        // particles and all return the same failure, the reason of the lowest rank that saw
-        // one (named when it is not rank 0), so that no rank is left waiting in the next
-        // collective call and rank 0's message is complete. A rank that failed dumps first:
-        // if the others never come (a failure on this rank alone, while they wait for it in
-        // a collective call), `any_failure` reports it with this message and aborts the job.
-        let own_dump = failure
-            .as_ref()
-            .map(|_| write_dump(out_dir, step, comm.rank(), &particles));
-        let stranded_message = failure.as_ref().map(|reason| {
-            let dump = match &own_dump {
-                Some(Ok(path)) => format!("this rank's particles dumped to {}", path.display()),
-                _ => "this rank's particles could not be dumped".to_string(),
-            };
-            format!("step {step}, t = {:.6e} s: {reason}; {dump}", t + dt)
-        });
-        if domain.any_failure(stranded_message.as_deref(), controls.peer_patience) {
-            let dump_written = match own_dump {
-                Some(written) => written.is_ok(),
-                None => write_dump(out_dir, step, comm.rank(), &particles).is_ok(),
-            };
-            let dump_failures = domain.sum(if dump_written { 0.0 } else { 1.0 });
-            let dumps = format!(
-                "{}/dump-step-{step}-rank-*.csv{}",
-                out_dir.display(),
-                if dump_failures > 0.0 {
-                    format!(" ({dump_failures} rank(s) could not write theirs)")
-                } else {
-                    String::new()
-                }
-            );
-            let (rank, reason) = domain
-                .first_message(failure.as_deref())
-                .expect("some rank has a failure");
-            let seen_on = if rank == 0 {
-                String::new()
-            } else {
-                format!(" (seen on rank {rank})")
-            };
-            return Err(FlowFailure::Diverged(format!(
-                "step {step}, t = {:.6e} s: {reason}{seen_on}; particles dumped to {dumps}",
-                t + dt
-            )));
+        let end = StepEnd {
+            out_dir,
+            step,
+            time: t + dt,
+            rank: comm.rank(),
+        };
+        if let Some(stop) = failure_at_step_end(
+            &domain,
+            failure.as_deref(),
+            &end,
+            &particles,
+            controls.peer_patience,
+        ) {
+            return Err(stop);
         }
         let t = t + dt;
         state.t = t;

@@ -6,3 +6,4 @@ pub mod flow;
 pub mod flow_meter;
 pub mod flow_probes;
 pub mod grid_poisson;
+pub mod step_failure;

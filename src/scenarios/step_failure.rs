@@ -1,0 +1,94 @@
+//! The end-of-step failure check of the flow runs ([`super::flow`]): a failure seen by any
+//! rank stops every rank at the same step, each with its particles dumped and all with the
+//! same message; a failure on one rank alone, whose peers never come to the check, aborts
+//! the job after `--peer-timeout` ([`Domain::any_failure`]). And the failure a test can
+//! inject on one rank (`CHLMPS_FAIL_AT`).
+
+use super::flow::FlowFailure;
+use crate::domain::Domain;
+use crate::output::dump::write_dump;
+use crate::particles::Particles;
+use std::path::Path;
+use std::time::Duration;
+
+/// `CHLMPS_FAIL_AT=<rank>:<step>` (testing): the step that fails on this rank alone, before
+/// it starts, while the other ranks go on into its exchanges: the failure that
+/// [`Domain::any_failure`] must not leave them waiting on (tests/bad_input.rs). `None` when
+/// unset or for another rank; an error when set but not two whole numbers.
+pub fn injected_failure_step(rank: i32) -> Result<Option<usize>, FlowFailure> {
+    let Ok(value) = std::env::var("CHLMPS_FAIL_AT") else {
+        return Ok(None);
+    };
+    let parsed = value.split_once(':').and_then(|(rank, step)| {
+        Some((
+            rank.trim().parse::<i32>().ok()?,
+            step.trim().parse::<usize>().ok()?,
+        ))
+    });
+    match parsed {
+        Some((failing_rank, step)) => Ok((failing_rank == rank).then_some(step)),
+        None => Err(FlowFailure::Input(format!(
+            "CHLMPS_FAIL_AT: expected <rank>:<step> (two whole numbers), got {value:?}"
+        ))),
+    }
+}
+
+/// Where and when a step ended, for the failure message.
+pub struct StepEnd<'a> {
+    pub out_dir: &'a Path,
+    pub step: usize,
+    /// The simulated time at the end of the step.
+    pub time: f64,
+    pub rank: i32,
+}
+
+/// The end-of-step check, called by every rank after every step with its own failure (if
+/// any): `Some` (the same on every rank) when some rank failed. Every rank then dumps its
+/// particles to `dump-step-N-rank-R.csv`, and the message gives the step, the time, the
+/// reason of the lowest rank that failed (named when it is not rank 0) and the dumps. A rank
+/// that failed dumps before the check: if the others never come, [`Domain::any_failure`]
+/// prints this rank's failure with its dump and aborts the job.
+pub fn failure_at_step_end(
+    domain: &dyn Domain,
+    failure: Option<&str>,
+    end: &StepEnd,
+    particles: &Particles,
+    patience: Duration,
+) -> Option<FlowFailure> {
+    let dump_here = || write_dump(end.out_dir, end.step, end.rank, particles);
+    let own_dump = failure.map(|_| dump_here());
+    let message_if_stranded = failure.map(|reason| {
+        let dump = match &own_dump {
+            Some(Ok(path)) => format!("this rank's particles dumped to {}", path.display()),
+            Some(Err(error)) => format!("this rank's particles could not be dumped: {error}"),
+            None => unreachable!("a failure has its dump attempted"),
+        };
+        format!(
+            "step {}, t = {:.6e} s: {reason}; {dump}",
+            end.step, end.time
+        )
+    });
+    if !domain.any_failure(message_if_stranded.as_deref(), patience) {
+        return None;
+    }
+    let dump_written = own_dump.unwrap_or_else(dump_here).is_ok();
+    let report = domain.failure_report(failure, dump_written);
+    let seen_on = if report.rank == 0 {
+        String::new()
+    } else {
+        format!(" (seen on rank {})", report.rank)
+    };
+    let missing = if report.missing_dumps > 0 {
+        format!(" ({} rank(s) could not write theirs)", report.missing_dumps)
+    } else {
+        String::new()
+    };
+    Some(FlowFailure::Diverged(format!(
+        "step {}, t = {:.6e} s: {}{seen_on}; particles dumped to {}/dump-step-{}-rank-*.csv{missing}",
+        end.step,
+        end.time,
+        report.reason,
+        end.out_dir.display(),
+        end.step
+    )))
+}
