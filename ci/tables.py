@@ -152,23 +152,32 @@ def table_body(text, name):
     return match.group(1) if match else ""
 
 
-def masked_not_run(generated, current):
-    """`generated` (a table made without --full) with each "not run" row replaced by the row
-    of `current` (the README's) at the same place, when that row's cells before the "not
-    run" are the same ones; with the count of rows so taken on trust. A table generated as a
-    whole "Not run" is `current` itself. Any other difference is left for the check to see."""
+def masked_not_run(generated, current, name):
+    """`generated` (a table made without --full) with each "not run" row replaced by the
+    README's row (in `current`) that has the same cells before the "not run" (the first such
+    row not yet taken); with the count of rows so kept. A table generated as a whole "Not
+    run" is `current` itself. A "not run" row without its README row stays, with a warning
+    (naming table `name`): the check then sees the difference."""
     if NOT_RUN.fullmatch(generated.strip().rstrip(".")):
         return (current, 1, True) if current.strip() else (generated, 0, False)
     lines, current_lines = generated.split("\n"), current.split("\n")
-    if len(lines) != len(current_lines):
-        return generated, 0, False
-    unchecked = 0
+    taken = set()
+    kept = 0
     for k, line in enumerate(lines):
         match = NOT_RUN.search(line)
-        if match and current_lines[k].startswith(line[:match.start()]):
-            lines[k] = current_lines[k]
-            unchecked += 1
-    return "\n".join(lines), unchecked, False
+        if not match:
+            continue
+        leading = line[:match.start()]
+        found = next((j for j, old in enumerate(current_lines)
+                      if j not in taken and old.startswith(leading)), None)
+        if found is None:
+            print(f"ci/tables: {name}: no README row to keep for {leading.strip()} "
+                  "(run it with --full)", file=sys.stderr)
+            continue
+        taken.add(found)
+        lines[k] = current_lines[found]
+        kept += 1
+    return "\n".join(lines), kept, False
 
 
 def main(argv):
@@ -192,9 +201,11 @@ def main(argv):
     if missing:
         sys.exit(f"ci/tables: README.md has no markers for {', '.join(missing)}")
     selected = names or present
-    # the overview reads the other tables: made after them, from the README as they leave it
-    selected = [n for n in selected if n != "overview"] + (["overview"] if "overview" in
-                                                            selected else [])
+    # the overview reads other tables: made after them, from the README as they leave it,
+    # and remade whenever one of them is
+    reads = "overview" in present and any(n in overview_table.SOURCES for n in selected)
+    selected = [n for n in selected if n != "overview"] + (
+        ["overview"] if "overview" in selected or reads else [])
     generated = {}
 
     def replace(match):
@@ -216,7 +227,7 @@ def main(argv):
         if not tank_tables.FULL:
             # rows (or tables) made only with --full keep the README's
             current = table_body(README.read_text() if not check else text, name)
-            generated[name], rows, whole = masked_not_run(generated[name], current)
+            generated[name], rows, whole = masked_not_run(generated[name], current, name)
             kept_rows += 0 if whole else rows
             kept_tables += [name] if whole else []
         if not check:
@@ -232,7 +243,7 @@ def main(argv):
                 + (f" and the tables {', '.join(kept_tables)}" if kept_tables else "") + ")")
     if check:
         if MARKERS.sub(replace, text) != text:
-            print("ci/tables: README.md is out of date; run ci/tables", file=sys.stderr)
+            print(f"ci/tables: README.md is out of date; run ci/tables{kept}", file=sys.stderr)
             return 1
         print(f"ci/tables: README.md is up to date{kept}", file=sys.stderr)
         return 0

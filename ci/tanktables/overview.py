@@ -14,6 +14,18 @@ A claim counts as reproduced when ours goes the paper's way by the measure state
 """
 
 import re
+import sys
+
+# what counts as reproduced (the module docs): named once
+TABLE2_RELATIVE = 1e-3          # Table 2: every RMSE within 0.1 %
+TABLE1_FRACTION = 0.5           # Table 1: our HL / CHL at least half the paper's
+FIG4_HL_ABOVE, FIG4_CHL_WITHIN = 10.0, 2.0   # Fig. 4: PND error at B, %
+STEADY_C_PERCENT = 3.0          # §4.3: steady pressure at C (issue 6)
+FIELD_RATIO = 0.9               # Figs. 10, 12-13: CHL / HL roughness
+STEADY_D_PERCENT = 10.0         # §4.4: steady pressure at D
+# the tables the overview reads (ci/tables.py remakes the overview after any of them)
+SOURCES = ("diffusion", "table1", "stabilisers", "jets-fine", "jets-surface", "jets-impact",
+           "jets-fine-seeds")
 
 MARKERS = re.compile(r"<!-- table:([a-z0-9-]+) -->\n(.*?)<!-- /table:\1 -->", re.DOTALL)
 
@@ -39,23 +51,52 @@ def tables_of(text, name):
                 current.append(cells)
         else:
             current = None
+    if not tables:
+        raise MissingRow(f"table {name} has no Markdown table (not run?)")
     return tables
 
 
+class Prefix(str):
+    """A leading cell matched by its start (the long case names)."""
+
+
 def row(table, *leading):
-    """The first data row of `table` whose leading cells start with `leading`."""
+    """The first data row of `table` whose leading cells are `leading` (a [`Prefix`]: start
+    with it), as a dict by header; an error naming the row when it is absent or was not run
+    or blew up."""
+    def matches(cell, wanted):
+        return cell.startswith(wanted) if isinstance(wanted, Prefix) else cell == wanted
+
     for cells in table[1:]:
-        if all(cells[k].startswith(v) for k, v in enumerate(leading)):
+        if all(matches(cells[k], v) for k, v in enumerate(leading)):
+            rest = " ".join(cells[len(leading):])
+            for word in ("not run", "blew up"):
+                if word in rest:
+                    raise MissingRow(f"row {' / '.join(leading)} {word}")
             return dict(zip(table[0], cells))
-    raise MissingRow(f"no row {' | '.join(leading)}")
+    raise MissingRow(f"no row {' / '.join(leading)}")
+
+
+def column(cells, header):
+    """`cells[header]`, or an error naming the header."""
+    if header not in cells:
+        raise MissingRow(f"no column {header!r}")
+    return cells[header]
 
 
 def number(cell):
     """The first number in a cell (a sign, digits, a decimal point, an exponent)."""
-    match = re.search(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?", cell.replace("**", ""))
+    match = re.search(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?", cell.replace("**", ""))
     if not match:
         raise MissingRow(f"no number in {cell!r}")
     return float(match.group(0))
+
+
+def some(values, what):
+    """`values`, or an error when there are none (`all([])` would call a claim met)."""
+    if not values:
+        raise MissingRow(f"{what}: none has been run")
+    return values
 
 
 def verdict(ok):
@@ -64,50 +105,53 @@ def verdict(ok):
 
 def diffusion(text):
     table = tables_of(text, "diffusion")[0]
-    differences = [abs(number(r[5])) for r in table[1:]] + [abs(number(r[6])) for r in table[1:]]
+    steady, march = "rel. difference (steady)", "rel. difference (march)"
+    differences = some([abs(number(column(dict(zip(table[0], r)), h)))
+                        for r in table[1:] for h in (steady, march)], "the diffusion rows")
     ratios = []
     for ld in ("10", "100"):
         hl, chl = row(table, ld, "HL"), row(table, ld, "CHL")
-        ratios.append((ld, number(chl["ours, steady solve"]) / number(hl["ours, steady solve"]),
-                       number(chl["paper (Table 2)"]) / number(hl["paper (Table 2)"])))
+        ours = number(column(chl, "ours, steady solve")) / number(column(hl, "ours, steady solve"))
+        paper = number(column(chl, "paper (Table 2)")) / number(column(hl, "paper (Table 2)"))
+        ratios.append((ld, ours, paper))
     largest = max(differences)
-    return ("§4.5 diffusion, Table 2",
-            "RMSE of the steady state; CHL / HL " + ", ".join(f"{p:.3f} at L/D = {ld}"
-                                                         for ld, _, p in ratios),
-            "every RMSE within {:.1e} of the paper's; CHL / HL ".format(largest)
+    return ("RMSE of the steady state; CHL / HL "
+            + ", ".join(f"{p:.3f} at L/D = {ld}" for ld, _, p in ratios),
+            f"every RMSE within {100 * largest:.3f} % of the paper's; CHL / HL "
             + ", ".join(f"{o:.3f}" for _, o, _ in ratios),
-            verdict(largest < 1e-3), "`diffusion`")
+            verdict(largest < TABLE2_RELATIVE), "`diffusion`")
 
 
 def table1(text):
     ratios = tables_of(text, "table1")[1]
-    ours, paper, resolutions = [], [], []
+    ours, paper, resolutions, skipped = [], [], [], []
     for cells in ratios[1:]:
         if "not run" in cells[1]:
+            skipped.append(cells[0])
             continue
         resolutions.append(cells[0])
         ours.append(cells[1])
         paper.append(cells[3])
-    ok = all(number(o) >= number(p) / 2 for o, p in zip(ours, paper))
-    return ("§4.2 tank, Table 1",
-            "RMSE at A over the run, HL / CHL " + ", ".join(paper)
+    some(ours, "Table 1's resolutions")
+    ok = all(number(o) >= TABLE1_FRACTION * number(p) for o, p in zip(ours, paper))
+    return ("RMSE at A over the run, HL / CHL " + ", ".join(paper)
             + f" at d0 = {', '.join(resolutions)} mm",
-            "HL / CHL " + ", ".join(ours),
+            "HL / CHL " + ", ".join(ours)
+            + (f" ({', '.join(skipped)} mm not run)" if skipped else ""),
             verdict(ok), "`table1`")
 
 
 def pnd_at_b(text):
     table = tables_of(text, "stabilisers")[0]
-    column = "max \\|n/n0 - 1\\| at B"
+    header = "max \\|n/n0 - 1\\| at B"
     figures = {}
-    for label, stabilisers in (("case files", "all four"), ("paper's scale",
-                                                            "no lattice normalisation")):
-        hl = number(row(table, "§4.1, regular", stabilisers, "HL")[column])
-        chl = number(row(table, "§4.1, regular", stabilisers, "CHL")[column])
+    for label, stabilisers in (("case files", "all four (the case file)"),
+                               ("paper's scale", "no lattice normalisation")):
+        hl = number(column(row(table, "§4.1, regular", stabilisers, "HL"), header))
+        chl = number(column(row(table, "§4.1, regular", stabilisers, "CHL"), header))
         figures[label] = (hl, chl)
-    ok = all(hl > 10 and chl <= 2 for hl, chl in figures.values())
-    return ("§4.1 tank, Fig. 4",
-            "largest PND error at B: HL above 10 %, CHL within about 2 %",
+    ok = all(hl > FIG4_HL_ABOVE and chl <= FIG4_CHL_WITHIN for hl, chl in figures.values())
+    return ("largest PND error at B: HL above 10 %, CHL within about 2 %",
             "; ".join(f"HL {hl:g} %, CHL {chl:g} % ({label})"
                       for label, (hl, chl) in figures.items()),
             verdict(ok), "`stabilisers`")
@@ -115,47 +159,52 @@ def pnd_at_b(text):
 
 def steady_at_c(text):
     table = tables_of(text, "jets-fine")[0]
-    errors = [number(row(table, "`jet.toml`", s)["error"]) for s in ("HL", "CHL")]
-    return ("§4.3 jet, Fig. 9",
-            "steady pressure at C tends to rho U^2 / 2 = 871 Pa, HL and CHL alike",
+    case = Prefix("`jet.toml`")
+    errors = [number(column(row(table, case, s), "error")) for s in ("HL", "CHL")]
+    return ("steady pressure at C tends to rho U^2 / 2 = 871 Pa, HL and CHL alike",
             f"d0 = 2.5 mm: HL {errors[0]:+.1f} %, CHL {errors[1]:+.1f} %",
-            verdict(all(abs(e) <= 3 for e in errors)), "`jets-fine`")
+            verdict(all(abs(e) <= STEADY_C_PERCENT for e in errors)), "`jets-fine`")
 
 
 def surface_field(text):
     table = tables_of(text, "jets-surface")[0]
-    ratios = [(cells[0], number(cells[6])) for cells in table[1:]
-              if cells[1] == "CHL" and "not run" not in cells[2]]
-    return ("§4.3 jet, Fig. 10",
-            "near the free surface at t = 4.55 s HL's pressure oscillates, CHL's is improved",
+    header = "CHL / HL (mean)"
+    ratios = some([(cells["d0"], number(column(cells, header)))
+                   for cells in (dict(zip(table[0], c)) for c in table[1:])
+                   if cells.get("scheme") == "CHL" and "not run" not in " ".join(cells.values())],
+                  "jets-surface's CHL rows")
+    return ("near the free surface at t = 4.55 s HL's pressure oscillates, CHL's is improved",
             "roughness under the free surface, CHL / HL "
             + ", ".join(f"{r:.2f} at {d}" for d, r in ratios),
-            verdict(all(r < 0.9 for _, r in ratios)), "`jets-surface`")
+            verdict(all(r < FIELD_RATIO for _, r in ratios)), "`jets-surface`")
 
 
 def impact_field(text):
     table = tables_of(text, "jets-impact")[0]
+    header = "CHL / HL at 0.20 s"
     ratios = []
-    for cells in table[1:]:
-        if cells[1] == "CHL" and "not run" not in cells[2]:
-            d0 = re.search(r"d0 = ([\d.]+) mm", cells[0]).group(1)
-            ratios.append((d0, number(cells[6])))
-    return ("§4.4 perturbed jet, Figs. 12-13",
-            "at t = 0.20 s HL's field has spurious pressures, clearly fewer with CHL",
+    for cells in (dict(zip(table[0], c)) for c in table[1:]):
+        if cells.get("scheme") == "CHL" and "not run" not in " ".join(cells.values()):
+            d0 = re.search(r"d0 = ([\d.]+) mm", cells["case"])
+            ratios.append((d0.group(1) if d0 else cells["case"], number(column(cells, header))))
+    some(ratios, "jets-impact's CHL rows")
+    return ("at t = 0.20 s HL's field has spurious pressures, clearly fewer with CHL",
             "roughness at 0.20 s, CHL / HL "
             + ", ".join(f"{r:.2f} at {d} mm" for d, r in ratios),
-            verdict(all(r < 0.9 for _, r in ratios)), "`jets-impact`")
+            verdict(all(r < FIELD_RATIO for _, r in ratios)), "`jets-impact`")
+
+
+FIG14_CASE = Prefix("`perturbed-jet.toml` (§4.4, d0 = 2.0 mm")
 
 
 def noise_at_d(text):
     fine = tables_of(text, "jets-fine")[0]
-    case = "`perturbed-jet.toml` (§4.4, d0 = 2.0 mm"
-    hl, chl = (number(row(fine, case, s)["noise (Pa)"]) for s in ("HL", "CHL"))
+    hl, chl = (number(column(row(fine, FIG14_CASE, s), "noise (Pa)")) for s in ("HL", "CHL"))
     seeds = tables_of(text, "jets-fine-seeds")[0]
-    mean = row(seeds, "none (as shipped)", "**mean of 5**")
-    hl5, chl5 = number(mean["HL noise (Pa)"]), number(mean["CHL noise (Pa)"])
-    return ("§4.4 perturbed jet, Fig. 14",
-            "CHL's pressure at D is quieter than HL's (d0 = 2.0 mm)",
+    mean = row(seeds, "none (as shipped)", Prefix("**mean of"))
+    hl5 = number(column(mean, "HL noise (Pa)"))
+    chl5 = number(column(mean, "CHL noise (Pa)"))
+    return ("CHL's pressure at D is quieter than HL's (d0 = 2.0 mm)",
             f"noise at D, CHL / HL: {chl / hl:.2f} at 2.0 mm ({chl:g} / {hl:g} Pa), "
             f"{chl5 / hl5:.2f} over five draws at 2.5 mm",
             verdict(chl < hl and chl5 < hl5), "`jets-fine`, `jets-fine-seeds`")
@@ -163,29 +212,42 @@ def noise_at_d(text):
 
 def steady_at_d(text):
     table = tables_of(text, "jets-fine")[0]
-    case = "`perturbed-jet.toml` (§4.4, d0 = 2.0 mm"
-    errors = [number(row(table, case, s)["error"]) for s in ("HL", "CHL")]
-    return ("§4.4 perturbed jet, Fig. 14",
-            "steady pressure at D tends to rho U^2 / 2 = 500 Pa",
+    errors = [number(column(row(table, FIG14_CASE, s), "error")) for s in ("HL", "CHL")]
+    return ("steady pressure at D tends to rho U^2 / 2 = 500 Pa",
             f"d0 = 2.0 mm: HL {errors[0]:+.1f} %, CHL {errors[1]:+.1f} %",
-            verdict(all(abs(e) <= 10 for e in errors)), "`jets-fine`")
+            verdict(all(abs(e) <= STEADY_D_PERCENT for e in errors)), "`jets-fine`")
 
 
-CLAIMS = [diffusion, table1, pnd_at_b, steady_at_c, surface_field, impact_field, noise_at_d,
-          steady_at_d]
+CLAIMS = [
+    ("§4.5 diffusion, Table 2", diffusion),
+    ("§4.2 tank, Table 1", table1),
+    ("§4.1 tank, Fig. 4", pnd_at_b),
+    ("§4.3 jet, Fig. 9", steady_at_c),
+    ("§4.3 jet, Fig. 10", surface_field),
+    ("§4.4 perturbed jet, Figs. 12-13", impact_field),
+    ("§4.4 perturbed jet, Fig. 14 (noise)", noise_at_d),
+    ("§4.4 perturbed jet, Fig. 14 (steady)", steady_at_d),
+]
+
+
+def cell(text):
+    """`text` as one Markdown table cell (its pipes escaped)."""
+    return re.sub(r"(?<!\\)\|", r"\\|", text)
 
 
 def overview(text):
-    """The overview table, from the README text `text` (its other tables up to date)."""
+    """The overview table, from the README text `text` (its other tables up to date). A claim
+    whose figures cannot be read says why in its row and on stderr."""
     lines = ["| test | the paper | ours | reproduced | from the table |",
              "|---|---|---|---|---|"]
-    for claim in CLAIMS:
+    for title, claim in CLAIMS:
         try:
             cells = claim(text)
-        except (MissingRow, IndexError, AttributeError) as error:
-            cells = (claim.__name__, "", f"cannot be read: {error}", "", "")
-        lines.append("| " + " | ".join(cells) + " |")
+        except (MissingRow, KeyError, IndexError) as error:
+            print(f"ci/tables: overview: {title}: cannot be read: {error}", file=sys.stderr)
+            cells = ("", f"cannot be read: {error}", "", "")
+        lines.append("| " + " | ".join(cell(c) for c in (title,) + tuple(cells)) + " |")
     lines += ["", "One row per claim of the paper's section 4, read from the tables below "
               "(ci/tanktables/overview.py says what counts as reproduced). Regenerated by "
-              "`ci/tables overview`, after the tables it reads."]
+              "`ci/tables overview`, and with any of the tables it reads."]
     return "\n".join(lines) + "\n"
