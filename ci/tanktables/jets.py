@@ -166,6 +166,9 @@ NOISE_VARIANTS = [
     # the collisions' reason: is it the p = 0 of surface-flagged wall particles, or GC's
     # gradient (p_j - p_i: not repulsive) that lets the sheet through the plate without them?
     ("no collisions, walls free surface only where dry", [DRY_WALLS_NO_COLLISIONS]),
+    # or is it the fluid's own pairs closing in? keep the plate clear, leave them alone
+    ("collisions with the walls only (`fluid_pairs = false`)",
+     [(r"^\[scheme\.collision\].*$", "[scheme.collision]\nfluid_pairs = false")]),
     PMIN_NO_COLLISIONS,
     ("no collisions, `mps-pmin` gradient, walls free surface only where dry",
      [DRY_WALLS_NO_COLLISIONS, PMIN_GRADIENT]),

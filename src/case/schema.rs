@@ -212,6 +212,11 @@ pub struct Collision {
     pub distance_over_d0: f64,
     /// Coefficient of restitution, in [0, 1]. Default: 0.2.
     pub restitution: f64,
+    /// Whether two fluid particles (or a fluid and an inflow particle) collide. Default:
+    /// true. false: only a fluid particle closing in on a wall or dummy particle does, so the
+    /// walls are kept clear while the fluid's own rearrangement is left to the pressure (the
+    /// paper's jets have no collisions at all).
+    pub fluid_pairs: bool,
 }
 
 impl Default for Collision {
@@ -219,6 +224,7 @@ impl Default for Collision {
         Collision {
             distance_over_d0: 0.8,
             restitution: 0.2,
+            fluid_pairs: true,
         }
     }
 }

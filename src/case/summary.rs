@@ -177,8 +177,14 @@ impl Case {
         ));
         if let Some(collision) = &scheme.collision {
             text.push_str(&format!(
-                ", collisions at {} d0 (restitution {})",
-                collision.distance_over_d0, collision.restitution
+                ", collisions at {} d0 (restitution {}{})",
+                collision.distance_over_d0,
+                collision.restitution,
+                if collision.fluid_pairs {
+                    ""
+                } else {
+                    ", with walls only"
+                }
             ));
         }
         text

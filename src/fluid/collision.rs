@@ -10,23 +10,33 @@
 //! and `r_i += dt du_i`. Every fluid particle is corrected from the velocities before the
 //! collisions of this step (a Jacobi sweep), so the result does not depend on particle order
 //! and a pair is treated the same from both sides (momentum conserved between fluids).
-//! Off by default; not part of the paper's method.
+//! Off by default; not part of the paper's method. With `fluid_pairs` false only the
+//! fluid-wall/dummy pairs collide.
 
 use crate::neighbours::NeighbourList;
 use crate::particles::{ParticleKind, Particles, Vector};
+
+/// `[scheme.collision]` in lengths: pairs closer than `distance` collide, with restitution
+/// `restitution`; fluid-fluid (and fluid-inflow) pairs only with `fluid_pairs`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CollisionParameters {
+    pub distance: f64,
+    pub restitution: f64,
+    pub fluid_pairs: bool,
+}
 
 /// Applies the collision model to the owned fluid particles; returns the number of particles
 /// whose velocity changed. `corrections` is a reused buffer.
 pub fn apply_collisions(
     particles: &mut Particles,
     neighbours: &NeighbourList,
-    distance: f64,
-    restitution: f64,
+    parameters: &CollisionParameters,
     dt: f64,
     corrections: &mut Vec<(usize, Vector)>,
 ) -> usize {
     corrections.clear();
-    let distance2 = distance * distance;
+    let distance2 = parameters.distance * parameters.distance;
+    let restitution = parameters.restitution;
     for i in 0..particles.n_owned {
         if particles.kind[i] != ParticleKind::Fluid {
             continue;
@@ -45,6 +55,7 @@ pub fn apply_collisions(
                 continue;
             }
             let share = match particles.kind[j] {
+                ParticleKind::Fluid | ParticleKind::Inflow if !parameters.fluid_pairs => continue,
                 ParticleKind::Fluid | ParticleKind::Inflow => 0.5,
                 _ => 1.0,
             };
@@ -59,4 +70,41 @@ pub fn apply_collisions(
         particles.position[i] += dt * delta;
     }
     corrections.len()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::neighbours::NeighbourSearch;
+
+    /// Fluid particle 0 at the origin moving +x at 1 m/s towards `other` (kind `kind`, at rest)
+    /// 0.5 mm away: its velocity after one collision sweep (distance 1 mm, restitution 0).
+    fn velocity_after(kind: ParticleKind, fluid_pairs: bool) -> Vector {
+        let mut particles = Particles::with_capacity(2);
+        particles.push(Vector::zeros(), Vector::new(1.0, 0.0), ParticleKind::Fluid, 0);
+        particles.push(Vector::new(5e-4, 0.0), Vector::zeros(), kind, 1);
+        let mut list = NeighbourList::new();
+        NeighbourSearch::new(1e-3)
+            .build(&particles.position, particles.n_owned, &mut list)
+            .expect("finite positions");
+        let parameters = CollisionParameters {
+            distance: 1e-3,
+            restitution: 0.0,
+            fluid_pairs,
+        };
+        apply_collisions(&mut particles, &list, &parameters, 1e-4, &mut Vec::new());
+        particles.velocity[0]
+    }
+
+    #[test]
+    fn fluid_pairs_off_leaves_fluid_fluid_pairs_alone_and_keeps_the_walls() {
+        // two fluid particles share the approach: each loses half of it (e = 0)
+        assert!((velocity_after(ParticleKind::Fluid, true).x - 0.5).abs() < 1e-12);
+        assert_eq!(velocity_after(ParticleKind::Fluid, false), Vector::new(1.0, 0.0));
+        assert_eq!(velocity_after(ParticleKind::Inflow, false), Vector::new(1.0, 0.0));
+        // a wall particle at rest stops the approach, with or without fluid pairs
+        for fluid_pairs in [true, false] {
+            assert!(velocity_after(ParticleKind::Wall, fluid_pairs).x.abs() < 1e-12);
+        }
+    }
 }

@@ -1,6 +1,7 @@
 //! The constants of a flow run, taken once from the case: kernel, lattice constants,
 //! Laplacian, corrective matrices' criteria, physics and the scheme's switches.
 
+use super::collision::CollisionParameters;
 use super::shifting::Shifting;
 use crate::case::{
     Case, CorrectionSupport, DummyPressure, Geometry, GradientScheme, Gravity, InflowPressure,
@@ -37,8 +38,8 @@ pub struct FluidModel {
     pub dummy_pressure: DummyPressure,
     /// How a jet's inflow particles are held (`Solved` for every other geometry).
     pub inflow_pressure: InflowPressure,
-    /// `(distance, restitution)` of the collision stabiliser, if on.
-    pub collision: Option<(f64, f64)>,
+    /// The collision stabiliser, if on.
+    pub collision: Option<CollisionParameters>,
     /// The particle-shifting stabiliser, if on.
     pub shifting: Option<Shifting>,
     pub courant: f64,
@@ -90,10 +91,11 @@ impl FluidModel {
                 Geometry::Jet(jet) => jet.inflow_pressure,
                 _ => InflowPressure::Solved,
             },
-            collision: scheme
-                .collision
-                .as_ref()
-                .map(|c| (c.distance_over_d0 * d0, c.restitution)),
+            collision: scheme.collision.as_ref().map(|c| CollisionParameters {
+                distance: c.distance_over_d0 * d0,
+                restitution: c.restitution,
+                fluid_pairs: c.fluid_pairs,
+            }),
             shifting: scheme.shifting.as_ref().map(|s| Shifting {
                 coefficient: s.coefficient,
                 speed_floor: s.speed_floor,

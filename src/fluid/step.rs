@@ -198,7 +198,7 @@ impl ProjectionStep {
         let (ksp, unknowns, corrective_fallbacks) =
             self.solve_pressure(comm, particles, domain, time, dt, phases)?;
         let gradient_fallbacks = phases.time("gradient_and_update", || self.correct(particles, dt));
-        if let Some((distance, restitution)) = self.model.collision {
+        if let Some(collision) = self.model.collision {
             // the collisions read the neighbours' corrected motion: halo copies too
             phases.time("halo_and_migration", || {
                 domain.refresh_halo_motion(particles)
@@ -207,8 +207,7 @@ impl ProjectionStep {
                 apply_collisions(
                     particles,
                     &self.buffers.neighbours,
-                    distance,
-                    restitution,
+                    &collision,
                     dt,
                     &mut self.buffers.collisions,
                 )
