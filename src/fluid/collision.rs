@@ -81,7 +81,12 @@ mod tests {
     /// 0.5 mm away: its velocity after one collision sweep (distance 1 mm, restitution 0).
     fn velocity_after(kind: ParticleKind, fluid_pairs: bool) -> Vector {
         let mut particles = Particles::with_capacity(2);
-        particles.push(Vector::zeros(), Vector::new(1.0, 0.0), ParticleKind::Fluid, 0);
+        particles.push(
+            Vector::zeros(),
+            Vector::new(1.0, 0.0),
+            ParticleKind::Fluid,
+            0,
+        );
         particles.push(Vector::new(5e-4, 0.0), Vector::zeros(), kind, 1);
         let mut list = NeighbourList::new();
         NeighbourSearch::new(1e-3)
@@ -100,8 +105,14 @@ mod tests {
     fn fluid_pairs_off_leaves_fluid_fluid_pairs_alone_and_keeps_the_walls() {
         // two fluid particles share the approach: each loses half of it (e = 0)
         assert!((velocity_after(ParticleKind::Fluid, true).x - 0.5).abs() < 1e-12);
-        assert_eq!(velocity_after(ParticleKind::Fluid, false), Vector::new(1.0, 0.0));
-        assert_eq!(velocity_after(ParticleKind::Inflow, false), Vector::new(1.0, 0.0));
+        assert_eq!(
+            velocity_after(ParticleKind::Fluid, false),
+            Vector::new(1.0, 0.0)
+        );
+        assert_eq!(
+            velocity_after(ParticleKind::Inflow, false),
+            Vector::new(1.0, 0.0)
+        );
         // a wall particle at rest stops the approach, with or without fluid pairs
         for fluid_pairs in [true, false] {
             assert!(velocity_after(ParticleKind::Wall, fluid_pairs).x.abs() < 1e-12);
