@@ -215,19 +215,26 @@ fn petsc_errors_end_every_rank_without_a_hang() {
     }
 }
 
-/// A PETSc error in a time step, raised on every rank (ILU has no parallel AIJ version):
-/// the run stops with the step, PETSc's own message and a dump from every rank, exit 4,
-/// without a summary. PETSc's default error handler ended rank 1 with `exit` instead, and
-/// mpirun killed rank 0 before it said any of that (src/petsc/session.rs).
-#[test]
-fn a_petsc_error_in_a_step_names_the_step_and_dumps_every_rank() {
-    let dir = scratch_dir("petsc-step-error");
+/// The tank at rest at d0 = 20 mm, written into scratch dir `name`: its case file, its output
+/// directory and that directory as an argument.
+fn coarse_tank(name: &str) -> (String, std::path::PathBuf, String) {
+    let dir = scratch_dir(name);
     let case = std::fs::read_to_string(repo_root().join("cases/hydrostatic.toml"))
         .expect("read case")
         .replace("d0 = 0.005 ", "d0 = 0.02 ");
     let case = write_case(&dir, "tank.toml", &case);
     let out = dir.join("out");
     let out_str = out.display().to_string();
+    (case, out, out_str)
+}
+
+/// A PETSc error in a time step, raised on every rank (ILU has no parallel AIJ version):
+/// the run stops with the step, PETSc's own message and a dump from every rank, exit 4,
+/// without a summary. PETSc's default error handler ended rank 1 with `exit` instead, and
+/// mpirun killed rank 0 before it said any of that (src/petsc/session.rs).
+#[test]
+fn a_petsc_error_in_a_step_names_the_step_and_dumps_every_rank() {
+    let (case, out, out_str) = coarse_tank("petsc-step-error");
     let args = [
         "run",
         &case,
@@ -277,13 +284,7 @@ fn a_diverged_solve_exits_4_and_says_why() {
 
 #[test]
 fn a_failure_on_one_rank_alone_aborts_the_job_instead_of_hanging() {
-    let dir = scratch_dir("stranded-failure");
-    let case = std::fs::read_to_string(repo_root().join("cases/hydrostatic.toml"))
-        .expect("read case")
-        .replace("d0 = 0.005 ", "d0 = 0.02 ");
-    let case = write_case(&dir, "tank.toml", &case);
-    let out = dir.join("out");
-    let out_str = out.display().to_string();
+    let (case, out, out_str) = coarse_tank("stranded-failure");
     let args = [
         "run",
         &case,
