@@ -150,6 +150,10 @@ TRUNCATED_CORRECTION = ("CHL's C_i from the truncated support "
 PARTIAL_LATTICE_CORRECTION = ("CHL's C_i at the lattice value where the support is partial "
                               "(`correction_support = \"lattice-where-partial\"`)",
                               [_correction_support("lattice-where-partial")])
+# The probe D read as the kernel-weighted mean over the fluid and wall particles within re of it
+# instead of its nearest wall particle's pressure (the paper does not say how it reads D).
+KERNEL_AVERAGE_PROBE = ("`kernel-average` probe",
+                        [(r'^sampling = "nearest-wall".*$', 'sampling = "kernel-average"')])
 NOISE_VARIANTS = [
     ("as shipped", []),
     LATTICE_NORMALISATION,
@@ -172,7 +176,7 @@ NOISE_VARIANTS = [
     PMIN_NO_COLLISIONS,
     ("no collisions, `mps-pmin` gradient, walls free surface only where dry",
      [DRY_WALLS_NO_COLLISIONS, PMIN_GRADIENT]),
-    ("`kernel-average` probe", [(r'^sampling = "nearest-wall".*$', 'sampling = "kernel-average"')]),
+    KERNEL_AVERAGE_PROBE,
     # the 500 Pa question: the inflow as far above the plate as §4.3's (steady window 0.98-1.4 s)
     ("inflow at D = 2.5 W, to 1.4 s",
      [(r"^plate_distance = 0\.2 ", "plate_distance = 0.5 "), (r"^end = 0\.8 ", "end = 1.4 ")]),
@@ -233,17 +237,31 @@ def jets_noise():
 SEEDS = (2015, 1, 2, 3, 4)
 
 
-# (label, run tag, line edits)
+# (label, run tag, line edits, what the caption says of it)
 SEED_VARIANTS = [
-    ("none (as shipped)", "as-shipped", []),
-    ("with the tanks' shifting", "shifting", TANKS_SHIFTING),
-    (INFLOW_ZERO[0], "inflow-zero", INFLOW_ZERO[1]),
-    (INFLOW_ZERO_PMIN[0], "inflow-zero-pmin", INFLOW_ZERO_PMIN[1]),
-    (RECYCLED[0], "recycled", RECYCLED[1]),
-    (DUMMIES_AT_WALL_LABEL, "dummies-at-wall", [DUMMIES_AT_WALL]),
-    (NO_NEIGHBOUR_CRITERION[0], "no-neighbour", NO_NEIGHBOUR_CRITERION[1]),
-    (TRUNCATED_CORRECTION[0], "truncated", TRUNCATED_CORRECTION[1]),
-    (PARTIAL_LATTICE_CORRECTION[0], "lattice-where-partial", PARTIAL_LATTICE_CORRECTION[1]),
+    ("none (as shipped)", "as-shipped", [], "as shipped"),
+    ("with the tanks' shifting", "shifting", TANKS_SHIFTING,
+     "with the tanks' `[scheme.shifting]` put back"),
+    (INFLOW_ZERO[0], "inflow-zero", INFLOW_ZERO[1],
+     "with the inflow held at p = 0 (`inflow_pressure = \"zero\"`)"),
+    (INFLOW_ZERO_PMIN[0], "inflow-zero-pmin", INFLOW_ZERO_PMIN[1],
+     "with that inflow and the `mps-pmin` gradient instead of GC and collisions"),
+    (RECYCLED[0], "recycled", RECYCLED[1],
+     "with the inflow's rows recycled (`inflow_rows = \"recycled\"`)"),
+    (DUMMIES_AT_WALL_LABEL, "dummies-at-wall", [DUMMIES_AT_WALL],
+     "with the dummy particles at their nearest wall particle's pressure "
+     "(`dummy_pressure = \"nearest-wall\"`)"),
+    (NO_NEIGHBOUR_CRITERION[0], "no-neighbour", NO_NEIGHBOUR_CRITERION[1],
+     "with the paper's free-surface criterion alone (`surface_neighbour_ratio` removed)"),
+    (TRUNCATED_CORRECTION[0], "truncated", TRUNCATED_CORRECTION[1],
+     "with CHL's C_i built from the Laplacian's truncated support, without the dummies "
+     "(`correction_support = \"truncated\"`)"),
+    (PARTIAL_LATTICE_CORRECTION[0], "lattice-where-partial", PARTIAL_LATTICE_CORRECTION[1],
+     "with CHL's C_i at the lattice value wherever the support is partial "
+     "(`\"lattice-where-partial\"`; HL does not read C_i)"),
+    (KERNEL_AVERAGE_PROBE[0], "kernel-average-probe", KERNEL_AVERAGE_PROBE[1],
+     "with D read as the kernel-weighted mean of the fluid and wall particles within re "
+     "(`sampling = \"kernel-average\"`; the dynamics as shipped)"),
 ]
 
 
@@ -277,7 +295,7 @@ def _seed_rows(case, d0, variants):
         "| CHL robust (Pa) | CHL / HL (robust) |",
         "|---|---|---:|---:|---:|---:|---:|---:|",
     ]
-    for label, tag, edits in variants:
+    for label, tag, edits, _ in variants:
         figures = []
         for seed in SEEDS:
             hl, chl = (_seed_run(case, d0, scheme, seed, tag, edits) for scheme in ("hl", "chl"))
@@ -302,17 +320,9 @@ def jets_seeds():
     as shipped (no shifting) and with each of SEED_VARIANTS' settings."""
     lines = _seed_rows(NOISE_CASE, None, SEED_VARIANTS)
     lines += ["", f"`{NOISE_CASE}` (§4.4, d0 = 10 mm, to 0.8 s) with the seed of its perturbation "
-              "(`[initial] disorder`) changed: as shipped, with the tanks' `[scheme.shifting]` "
-              "put back, with the inflow held at p = 0 (`inflow_pressure = \"zero\"`), and with "
-              "that inflow and the `mps-pmin` gradient instead of GC and collisions, and with "
-              "the inflow's rows recycled (`inflow_rows = \"recycled\"`), and with the dummy "
-              "particles at their nearest wall particle's pressure "
-              "(`dummy_pressure = \"nearest-wall\"`), with the paper's free-surface "
-              "criterion alone (`surface_neighbour_ratio` removed), and with CHL's C_i "
-              "built from the Laplacian's truncated support, without the dummies "
-              "(`correction_support = \"truncated\"`), or at the lattice value wherever "
-              "the support is partial (`\"lattice-where-partial\"`; HL does not read C_i); "
-              "pressure at D over the steady window (0.56-0.8 s): "
+              "(`[initial] disorder`) changed: "
+              + "; ".join(caption for *_, caption in SEED_VARIANTS)
+              + "; pressure at D over the steady window (0.56-0.8 s): "
               "standard deviation about the steady value (noise) and 1.4826 x the median "
               f"absolute deviation (robust). {runs.RANKS} ranks. Regenerated by "
               "`ci/tables jets-seeds`."]
@@ -323,8 +333,9 @@ def jets_seeds():
 # with both Laplacians at the same scale (the lattice normalisation: does CHL's noise above HL's
 # come from its smaller scale bias, README "The noise at D"?).
 FINE_SEED_VARIANTS = [
-    ("none (as shipped)", "as-shipped", []),
-    (LATTICE_NORMALISATION[0], "lattice-normalisation", LATTICE_NORMALISATION[1]),
+    ("none (as shipped)", "as-shipped", [], "as shipped"),
+    (LATTICE_NORMALISATION[0], "lattice-normalisation", LATTICE_NORMALISATION[1],
+     "with the tanks' lattice normalisation (`laplacian_normalisation = \"lattice\"`)"),
 ]
 
 
@@ -335,9 +346,9 @@ def jets_fine_seeds():
         return "Not run (`ci/tables jets-fine-seeds --full`).\n"
     lines = _seed_rows(FINE_NOISE_CASE, 0.0025, FINE_SEED_VARIANTS)
     lines += ["", f"`{FINE_NOISE_CASE}` at d0 = 2.5 mm (to 1 s) with the seed of its "
-              "perturbation changed, as the table above: as shipped and with the tanks' "
-              "lattice normalisation (`laplacian_normalisation = \"lattice\"`); pressure at "
-              "D over the steady window 0.7-1.0 s; seed 2015 is the "
+              "perturbation changed, as the table above: "
+              + " and ".join(caption for *_, caption in FINE_SEED_VARIANTS)
+              + "; pressure at D over the steady window 0.7-1.0 s; seed 2015 is the "
               "case file's (the jets-fine and jets-fine-noise rows). "
               f"{runs.RANKS} ranks. Regenerated by `ci/tables jets-fine-seeds --full`."]
     return "\n".join(lines) + "\n"
