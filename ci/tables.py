@@ -32,6 +32,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+from tanktables import drop as drop_table
 from tanktables import impact as impact_tables
 from tanktables import jets as jet_tables
 from tanktables import noise_scale as noise_scale_tables
@@ -135,6 +136,7 @@ TABLES = {
     "noise-scale": noise_scale_tables.noise_scale,
     "jets-impact": impact_tables.jets_impact,
     "jets-surface": surface_tables.jets_surface,
+    "drop": drop_table.drop,
     # made last, from the README's other tables as they stand then (see main)
     "overview": overview_table.overview,
 }

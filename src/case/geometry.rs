@@ -15,6 +15,9 @@ pub enum Geometry {
     /// The classic dam break: a water column of width a and height 2a collapsing in a tank
     /// (Martin & Moyce 1952; Koshizuka & Oka 1996). Built as a [`TankGeometry`].
     DamBreak(DamBreakGeometry),
+    /// Monaghan's (1994) elliptical drop: a free circular patch stretched by a linear
+    /// velocity field, with an exact solution (not in the paper; a check of the projection).
+    EllipticalDrop(EllipticalDropGeometry),
     /// The unit-square diffusion test of §4.5.
     UnitSquare(UnitSquareGeometry),
     /// A 5-point finite-difference Poisson problem with a manufactured solution.
@@ -203,6 +206,24 @@ pub enum InflowPressure {
     Zero,
 }
 
+/// Monaghan's (1994) elliptical drop: at t = 0 a circular patch of fluid of radius `radius`
+/// centred on the origin, no walls, no gravity, inviscid, moving with the divergence-free
+/// linear field `u = (A0 x, -A0 y)`, `A0 = stretch_rate`. It stays an ellipse whose semi-axes
+/// and pressure field are known exactly (`src/scenarios/elliptical_drop.rs`): a check of the
+/// free-surface projection, HL against CHL, against an exact solution.
+///
+/// The fluid particles are the lattice nodes `(i d0, j d0)` with `i^2 + j^2 <= (radius/d0)^2`
+/// (about `pi (radius/d0)^2` of them, one at the centre).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EllipticalDropGeometry {
+    /// Radius R of the patch at t = 0 (m). Required. Monaghan: 1.0.
+    pub radius: f64,
+    /// Stretch rate A0 (1/s), > 0: the patch stretches along x and thins along y.
+    /// Required. The flow is the same in A0 t for every A0 (p scales with A0^2).
+    pub stretch_rate: f64,
+}
+
 /// The §4.5 diffusion test: the square `[0, side]^2`, particles at the lattice nodes
 /// `(i D, j D)`, `i, j = 0..divisions`, `D = side / divisions`; the nodes on the sides are
 /// Dirichlet particles (`phi = x` on `y = 0`, corner `(side, 0)` included; 0 on the other
@@ -269,6 +290,7 @@ impl Geometry {
             Geometry::Tank(_) => "tank",
             Geometry::Jet(_) => "jet",
             Geometry::DamBreak(_) => "dam-break",
+            Geometry::EllipticalDrop(_) => "elliptical-drop",
             Geometry::UnitSquare(_) => "unit-square",
             Geometry::GridPoisson(_) => "grid-poisson",
         }
@@ -279,11 +301,15 @@ impl Geometry {
         !matches!(self, Geometry::GridPoisson(_))
     }
 
-    /// Whether the problem is a free-surface flow (tank, jet) rather than a scalar field.
+    /// Whether the problem is a free-surface flow (tank, jet, drop) rather than a scalar
+    /// field.
     pub fn is_flow(&self) -> bool {
         matches!(
             self,
-            Geometry::Tank(_) | Geometry::Jet(_) | Geometry::DamBreak(_)
+            Geometry::Tank(_)
+                | Geometry::Jet(_)
+                | Geometry::DamBreak(_)
+                | Geometry::EllipticalDrop(_)
         )
     }
 
@@ -299,14 +325,18 @@ impl Geometry {
     /// Top-level sections of the case file this geometry does not use (and rejects).
     pub fn unused_sections(&self) -> &'static [&'static str] {
         match self {
-            Geometry::Tank(_) | Geometry::Jet(_) | Geometry::DamBreak(_) => &[],
+            Geometry::Tank(_)
+            | Geometry::Jet(_)
+            | Geometry::DamBreak(_)
+            | Geometry::EllipticalDrop(_) => &[],
             Geometry::UnitSquare(_) => &["physics"],
             Geometry::GridPoisson(_) => &["physics", "particles", "scheme", "time", "initial"],
         }
     }
 
     /// The region where probes may sit: the tank's inner box, the jet's box between plate
-    /// and inflow over the plate's length, the square.
+    /// and inflow over the plate's length, the drop's initial circle's bounding square, the
+    /// square.
     pub fn bounding_box(&self) -> BoundingBox {
         match self {
             Geometry::Tank(tank) => BoundingBox {
@@ -320,6 +350,10 @@ impl Geometry {
             Geometry::Jet(jet) => BoundingBox {
                 min: [-0.5 * jet.plate_length, 0.0],
                 max: [0.5 * jet.plate_length, jet.plate_distance],
+            },
+            Geometry::EllipticalDrop(drop) => BoundingBox {
+                min: [-drop.radius, -drop.radius],
+                max: [drop.radius, drop.radius],
             },
             Geometry::UnitSquare(square) => BoundingBox {
                 min: [0.0, 0.0],

@@ -40,8 +40,9 @@ mod tests_examples;
 
 pub use error::{CaseError, CaseErrorKind, CaseIssue, Location};
 pub use geometry::{
-    BoundingBox, DamBreakGeometry, Geometry, GridPoissonGeometry, InflowPressure, InflowRows,
-    JetGeometry, ManufacturedSolution, TankGeometry, UnitSquareGeometry,
+    BoundingBox, DamBreakGeometry, EllipticalDropGeometry, Geometry, GridPoissonGeometry,
+    InflowPressure, InflowRows, JetGeometry, ManufacturedSolution, TankGeometry,
+    UnitSquareGeometry,
 };
 pub use physics::{
     ConstantGravity, ExponentialGravity, Gravity, Physics, SinusoidalGravity, EARTH_GRAVITY,
@@ -81,7 +82,10 @@ impl Case {
         match &self.geometry {
             Geometry::GridPoisson(grid) => Some(grid.spacing()),
             Geometry::UnitSquare(square) => Some(self.particles.d0.unwrap_or(square.spacing())),
-            Geometry::Tank(_) | Geometry::Jet(_) | Geometry::DamBreak(_) => self.particles.d0,
+            Geometry::Tank(_)
+            | Geometry::Jet(_)
+            | Geometry::DamBreak(_)
+            | Geometry::EllipticalDrop(_) => self.particles.d0,
         }
     }
 

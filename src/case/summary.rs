@@ -123,6 +123,10 @@ impl Case {
                 jet.wall_layers,
                 jet.dummy_layers
             ),
+            Geometry::EllipticalDrop(drop) => format!(
+                "elliptical drop: radius {} m, stretch rate A0 = {} 1/s, no walls",
+                drop.radius, drop.stretch_rate
+            ),
             Geometry::UnitSquare(square) => format!(
                 "unit-square diffusion, side {} m, L/D = {}, diffusivity {} m2/s",
                 square.side, square.divisions, square.diffusivity

@@ -196,7 +196,7 @@ fn bad_enum_value() {
     );
     assert_eq!(
         message(&with_line(5, "kind = \"tonk\"")),
-        "cases/x.toml:5:8: geometry.kind: unknown variant `tonk`, expected one of `tank`, `jet`, `dam-break`, `unit-square`, `grid-poisson`"
+        "cases/x.toml:5:8: geometry.kind: unknown variant `tonk`, expected one of `tank`, `jet`, `dam-break`, `elliptical-drop`, `unit-square`, `grid-poisson`"
     );
     let text = message(&format!("{BASE}[scheme]\nlaplacian = \"chl2\"\n"));
     assert!(

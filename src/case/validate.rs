@@ -4,7 +4,10 @@ use std::collections::HashMap;
 use std::f64::consts::PI;
 
 use super::error::Num;
-use super::geometry::{DamBreakGeometry, Geometry, JetGeometry, TankGeometry, UnitSquareGeometry};
+use super::geometry::{
+    DamBreakGeometry, EllipticalDropGeometry, Geometry, JetGeometry, TankGeometry,
+    UnitSquareGeometry,
+};
 use super::physics::Gravity;
 use super::schema::{Case, ProbeQuantity};
 
@@ -135,7 +138,12 @@ fn check_particles(check: &mut Checker, case: &Case) {
         );
     }
     match &case.geometry {
-        Geometry::Tank(_) | Geometry::Jet(_) | Geometry::DamBreak(_) if particles.d0.is_none() => {
+        Geometry::Tank(_)
+        | Geometry::Jet(_)
+        | Geometry::DamBreak(_)
+        | Geometry::EllipticalDrop(_)
+            if particles.d0.is_none() =>
+        {
             let kind = case.geometry.kind_name();
             check.fail(
                 "particles.d0",
@@ -188,6 +196,7 @@ fn check_geometry(check: &mut Checker, case: &Case) {
         Geometry::Tank(tank) => check_tank(check, tank, d0, re_over_d0),
         Geometry::Jet(jet) => check_jet(check, jet, d0, re_over_d0),
         Geometry::DamBreak(dam) => check_dam_break(check, dam, d0, re_over_d0),
+        Geometry::EllipticalDrop(drop) => check_drop(check, drop, d0, re_over_d0),
         Geometry::UnitSquare(square) => check_unit_square(check, square),
         Geometry::GridPoisson(grid) => {
             if grid.cells < 2 {
@@ -288,6 +297,23 @@ fn check_jet(check: &mut Checker, jet: &JetGeometry, d0: f64, re_over_d0: f64) {
     check.multiple_of_spacing("geometry.jet_width", jet.jet_width, d0);
     check.multiple_of_spacing("geometry.plate_length", jet.plate_length, d0);
     check_layers(check, jet.wall_layers, jet.dummy_layers, re_over_d0);
+}
+
+/// The drop needs an interior: a radius of at least twice the kernel radius.
+fn check_drop(check: &mut Checker, drop: &EllipticalDropGeometry, d0: f64, re_over_d0: f64) {
+    check.positive("geometry.radius", drop.radius);
+    check.positive("geometry.stretch_rate", drop.stretch_rate);
+    let smallest = 2.0 * re_over_d0 * d0;
+    if drop.radius.is_finite() && smallest.is_finite() && drop.radius < smallest {
+        check.fail(
+            "geometry.radius",
+            format!(
+                "must be >= 2 re = {} m (a drop with an interior beyond its free surface), got {}",
+                Num(smallest),
+                Num(drop.radius)
+            ),
+        );
+    }
 }
 
 fn check_unit_square(check: &mut Checker, square: &UnitSquareGeometry) {

@@ -55,7 +55,10 @@ pub fn check(path: &Path) -> Result<(), Failure> {
             let scheme: LaplacianScheme = case.scheme.laplacian;
             println!("  solver: {}", default_solver(scheme.is_symmetric()));
         }
-        Geometry::Tank(_) | Geometry::Jet(_) | Geometry::DamBreak(_) => {
+        Geometry::Tank(_)
+        | Geometry::Jet(_)
+        | Geometry::DamBreak(_)
+        | Geometry::EllipticalDrop(_) => {
             let initial = crate::geometry::build_initial(&case).map_err(Failure::Input)?;
             for line in crate::geometry::summary::check_lines(&case, &initial) {
                 println!("  {line}");

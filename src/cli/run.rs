@@ -140,7 +140,10 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
         if !args.quiet {
             println!("results: {}", out_dir.join("summary.json").display());
         }
-        if matches!(case.geometry, Geometry::Tank(_) | Geometry::Jet(_)) {
+        if matches!(
+            case.geometry,
+            Geometry::Tank(_) | Geometry::Jet(_) | Geometry::EllipticalDrop(_)
+        ) {
             // The results are complete without the plot: a failure to draw it is a warning.
             match crate::output::plot::write_run_plot(&out_dir) {
                 Ok(path) if !args.quiet => println!("plot: {}", path.display()),
@@ -270,7 +273,10 @@ fn run_scenario(
                 interrupted: None,
             })
         }
-        Geometry::Tank(_) | Geometry::Jet(_) | Geometry::DamBreak(_) => {
+        Geometry::Tank(_)
+        | Geometry::Jet(_)
+        | Geometry::DamBreak(_)
+        | Geometry::EllipticalDrop(_) => {
             let case_identity = CaseIdentity::of(case, &args.case);
             let restart = match &args.restart {
                 Some(path) => {

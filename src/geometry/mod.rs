@@ -12,6 +12,7 @@
 
 pub mod dambreak;
 pub mod disorder;
+pub mod elliptical_drop;
 pub mod jet;
 pub mod summary;
 pub mod tank;
@@ -132,9 +133,10 @@ pub fn build_initial(case: &Case) -> Result<InitialParticles, String> {
         Geometry::Tank(tank) => tank::build(tank, d0)?,
         Geometry::Jet(jet) => jet::build(jet, d0)?,
         Geometry::DamBreak(dam) => dambreak::build(dam, d0)?,
+        Geometry::EllipticalDrop(drop) => elliptical_drop::build(drop, d0),
         Geometry::UnitSquare(_) | Geometry::GridPoisson(_) => {
             return Err(format!(
-                "geometry kind \"{kind}\" has no tank or jet particles (build_initial covers \"tank\" and \"jet\")"
+                "geometry kind \"{kind}\" has no flow particles (build_initial covers the flow geometries)"
             ))
         }
     };

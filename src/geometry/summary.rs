@@ -31,7 +31,8 @@ impl TimeStepBound {
     /// estimate, not a bound of the flow: a dam-break front runs at up to `2 sqrt(g h)`
     /// (Ritter), sqrt(2) faster, which the run's own u_max accounts for. For a jet `u_ref = U`,
     /// the jet velocity (the steady jet is nowhere faster, Bernoulli without gravity).
-    /// `None` for geometries other than tank and jet, or without `[time]` or d0.
+    /// For the elliptical drop `u_ref = A0 R`, its largest speed at t = 0 (the drop slows
+    /// down). `None` for the scalar problems, or without `[time]` or d0.
     pub fn of_case(case: &Case) -> Option<TimeStepBound> {
         let time = case.time.as_ref()?;
         let d0 = case.particles.d0?;
@@ -48,6 +49,11 @@ impl TimeStepBound {
                 (u_ref, "sqrt(2 g_max h)", inputs)
             }
             Geometry::Jet(jet) => (jet.jet_velocity, "U", "the jet velocity".to_string()),
+            Geometry::EllipticalDrop(drop) => (
+                drop.stretch_rate * drop.radius,
+                "A0 R",
+                "the drop's initial largest speed".to_string(),
+            ),
             Geometry::UnitSquare(_) | Geometry::GridPoisson(_) => return None,
         };
         let courant_dt = if u_ref > 0.0 {

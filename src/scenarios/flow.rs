@@ -22,6 +22,7 @@
 //! in the checkpoint).
 
 use super::dambreak_front::{DamBreakFigures, DamBreakFront};
+use super::elliptical_drop::{DropFigures, DropRecorder};
 use super::flow_meter::{peak_memory, PeakMemory, RunLimits, StepMeter, StepTiming};
 use super::flow_probes::{
     analytic_pressure, probe_statistics, write_probe_csv, ProbeSeries, ProbeStatistics,
@@ -98,6 +99,8 @@ pub struct FlowResult {
     pub peak_memory: PeakMemory,
     /// Dam breaks: the front and column height against Martin & Moyce (1952).
     pub dam_break: Option<DamBreakFigures>,
+    /// Elliptical drops: the semi-axes and pressure against the exact solution.
+    pub elliptical_drop: Option<DropFigures>,
 }
 
 /// How a flow run starts and stops: from a checkpoint or from t = 0, the signal flag, and a
@@ -283,6 +286,7 @@ pub fn run(
     let restart_step = restart.as_ref().map(|_| state.step);
     progress.resume_from(state.t);
     let mut front = DamBreakFront::for_case(case, d0, kernel.re);
+    let mut drop_shape = DropRecorder::for_case(case, comm, &particles);
     let mut meter = StepMeter::new(controls.limits.timed_steps);
     // Diagnostics: CHLMPS_DUMP_INTERVAL=<seconds> dumps the particles every so often.
     let dump_interval: Option<f64> = std::env::var("CHLMPS_DUMP_INTERVAL")
@@ -415,11 +419,14 @@ pub fn run(
                     .unwrap_or(f64::NAN);
                 series.values[k].push(value);
                 if let Some(analytic) = series.analytic[k].as_mut() {
-                    analytic.push(analytic_pressure(case, probe.position[1], t).unwrap_or(0.0));
+                    analytic.push(analytic_pressure(case, probe.position, t).unwrap_or(0.0));
                 }
             }
             if let Some(front) = front.as_mut() {
                 phases.time("output", || front.record(comm, &particles, t));
+            }
+            if let Some(drop_shape) = drop_shape.as_mut() {
+                phases.time("output", || drop_shape.record(comm, &particles, t));
             }
         }
         if output.snapshots && t >= state.next_snapshot_time - 1e-15 {
@@ -524,6 +531,11 @@ pub fn run(
                 .write_csv(&out_dir.join("front.csv"))
                 .map_err(|e| FlowFailure::Io(format!("cannot write front.csv: {e}")))?;
         }
+        if let Some(drop_shape) = &drop_shape {
+            drop_shape
+                .write_csv(&out_dir.join("drop.csv"))
+                .map_err(|e| FlowFailure::Io(format!("cannot write drop.csv: {e}")))?;
+        }
     }
     let probes = probe_statistics(case, &series, t);
     let total_particles = domain.sum(particles.n_owned as f64) as usize;
@@ -557,6 +569,7 @@ pub fn run(
         step_timing: meter.report(phases, iterations),
         peak_memory: peak_memory(&domain, total_particles),
         dam_break: front.as_ref().map(DamBreakFront::figures),
+        elliptical_drop: drop_shape.as_ref().map(DropRecorder::figures),
     };
     Ok((result, projection))
 }

@@ -3,14 +3,18 @@
 //!
 //! Analytical pressure: in a tank `rho |g_d(t)| (h - y)` (hydrostatic under the case's
 //! gravity); on a jet's plate the stagnation pressure of Bernoulli, `rho U^2 / 2` (871 Pa for
-//! §4.3, 500 Pa for §4.4), which the stagnation point reaches once the flow is steady.
+//! §4.3, 500 Pa for §4.4), which the stagnation point reaches once the flow is steady; in the
+//! elliptical drop the exact field `rho P(t) (1 - x^2/a^2 - y^2/b^2)`
+//! ([`super::elliptical_drop`]).
 //!
 //! Jets ([`SteadyFigures`]): the steady value is the mean over the last 30 % of the run,
 //! `[0.7 t_end, t_end]`; the noise figure is the standard deviation of the samples about it.
 //! The window must start after the jet has reached the plate (`D / U`, reported beside it);
 //! the case files choose their end times so that it does, with room for the impact transient.
 
+use super::elliptical_drop::ExactDrop;
 use crate::case::{Case, Geometry, ProbeQuantity};
+use crate::particles::Vector;
 use serde::Serialize;
 use std::io::Write;
 use std::path::Path;
@@ -44,7 +48,8 @@ pub struct ProbeStatistics {
     pub name: String,
     pub quantity: ProbeQuantity,
     pub samples: usize,
-    /// Pressure probes in a tank: RMSE against `rho |g_d(t)| (h - y)` over the whole run (as
+    /// Pressure probes in a tank (and in the elliptical drop, against its exact field): RMSE
+    /// against `rho |g_d(t)| (h - y)` over the whole run (as
     /// the paper's Table 1) and after the start-up transient (t > 0.01 s).
     pub rmse_vs_analytic: Option<f64>,
     pub rmse_vs_analytic_after_transient: Option<f64>,
@@ -78,21 +83,26 @@ impl ProbeSeries {
                 .map(|p| {
                     (p.quantity == ProbeQuantity::Pressure)
                         .then(Vec::new)
-                        .filter(|_| analytic_pressure(case, p.position[1], 0.0).is_some())
+                        .filter(|_| analytic_pressure(case, p.position, 0.0).is_some())
                 })
                 .collect(),
         }
     }
 }
 
-/// The analytical pressure at height `probe_y` (module docs), if the geometry has one.
-pub fn analytic_pressure(case: &Case, probe_y: f64, time: f64) -> Option<f64> {
+/// The analytical pressure at the probe position `[x, y]` (module docs), if the geometry has
+/// one.
+pub fn analytic_pressure(case: &Case, position: [f64; 2], time: f64) -> Option<f64> {
     let rho = case.physics.density;
     match &case.geometry {
-        Geometry::Tank(tank) => {
-            Some(rho * case.physics.gravity.magnitude(time).abs() * (tank.water_depth - probe_y))
-        }
+        Geometry::Tank(tank) => Some(
+            rho * case.physics.gravity.magnitude(time).abs() * (tank.water_depth - position[1]),
+        ),
         Geometry::Jet(jet) => Some(0.5 * rho * jet.jet_velocity * jet.jet_velocity),
+        Geometry::EllipticalDrop(_) => {
+            let exact = ExactDrop::of_case(case)?.at(time);
+            Some(exact.pressure(rho, Vector::new(position[0], position[1])))
+        }
         _ => None,
     }
 }
@@ -117,7 +127,7 @@ fn steady_figures(case: &Case, times: &[f64], values: &[f64], end: f64) -> Optio
     let n = window.len().max(1) as f64;
     let mean = window.iter().sum::<f64>() / n;
     let noise = (window.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n).sqrt();
-    let analytic = analytic_pressure(case, 0.0, end)?;
+    let analytic = analytic_pressure(case, [0.0, 0.0], end)?;
     let arrival = jet.plate_distance / jet.jet_velocity;
     Some(SteadyFigures {
         window: format!("last {:.0} % of the run", 100.0 * STEADY_WINDOW_SHARE),
@@ -138,7 +148,10 @@ fn steady_figures(case: &Case, times: &[f64], values: &[f64], end: f64) -> Optio
 pub fn probe_statistics(case: &Case, series: &ProbeSeries, end: f64) -> Vec<ProbeStatistics> {
     let window_start = end - 0.1;
     let transient_end = 0.01;
-    let tank = matches!(case.geometry, Geometry::Tank(_));
+    let rmse_against_analytic = matches!(
+        case.geometry,
+        Geometry::Tank(_) | Geometry::EllipticalDrop(_)
+    );
     case.probes
         .iter()
         .enumerate()
@@ -154,7 +167,7 @@ pub fn probe_statistics(case: &Case, series: &ProbeSeries, end: f64) -> Vec<Prob
                 .filter(|&s| series.times[s] > transient_end)
                 .collect();
             let analytic = series.analytic[k].as_ref();
-            let tank_analytic = analytic.filter(|_| tank);
+            let tank_analytic = analytic.filter(|_| rmse_against_analytic);
             let pick = |v: &[f64], idx: &[usize]| idx.iter().map(|&s| v[s]).collect::<Vec<_>>();
             let pnd = probe.quantity == ProbeQuantity::PndRatio;
             let pressure = probe.quantity == ProbeQuantity::Pressure;

@@ -2,6 +2,7 @@
 pub mod dambreak_front;
 pub mod diffusion;
 pub mod diffusion_exact;
+pub mod elliptical_drop;
 pub mod flow;
 pub mod flow_meter;
 pub mod flow_probes;

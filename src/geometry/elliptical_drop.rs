@@ -1,0 +1,59 @@
+//! Monaghan's (1994) elliptical drop at t = 0: the fluid particles on the lattice nodes
+//! `(i d0, j d0)` inside the circle of radius R, moving with `u = (A0 x, -A0 y)`. No walls.
+//!
+//! Nodes with `i^2 + j^2 <= (R/d0)^2 (1 + 1e-9)` are kept (the tolerance keeps a node that
+//! rounding puts a hair outside): about `pi (R/d0)^2` particles, so that with one d0^2 of
+//! area each the patch has the circle's area, and one sits at the centre, where the exact
+//! pressure is largest and the velocity is zero at all times.
+
+use super::{InitialParticles, ParticleBuilder};
+use crate::case::EllipticalDropGeometry;
+use crate::particles::{ParticleKind, Vector};
+
+/// The drop's particles at d0 (module doc).
+pub fn build(drop: &EllipticalDropGeometry, d0: f64) -> InitialParticles {
+    let reach = (drop.radius / d0).floor() as i64;
+    let limit = (drop.radius / d0).powi(2) * (1.0 + 1e-9);
+    let mut builder = ParticleBuilder::with_capacity((4 * (reach + 1) * (reach + 1)) as usize, d0);
+    for j in -reach..=reach {
+        for i in -reach..=reach {
+            if ((i * i + j * j) as f64) > limit {
+                continue;
+            }
+            let position = Vector::new(i as f64 * d0, j as f64 * d0);
+            let velocity = Vector::new(
+                drop.stretch_rate * position.x,
+                -drop.stretch_rate * position.y,
+            );
+            builder.push(position, velocity, ParticleKind::Fluid, 0);
+        }
+    }
+    builder.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// R = 20 d0: the Gauss circle count N(20) = 1257 nodes, symmetric about both axes, with
+    /// zero net momentum and the linear velocity field.
+    #[test]
+    fn circle_of_lattice_nodes_with_the_linear_velocity() {
+        let drop = EllipticalDropGeometry {
+            radius: 1.0,
+            stretch_rate: 2.0,
+        };
+        let initial = build(&drop, 0.05);
+        let particles = &initial.particles;
+        assert_eq!(particles.len(), 1257);
+        assert_eq!(initial.kind_counts().fluid, 1257);
+        let momentum: Vector = particles.velocity.iter().sum();
+        assert!(momentum.norm() < 1e-9, "{momentum}");
+        for k in 0..particles.len() {
+            let (r, u) = (particles.position[k], particles.velocity[k]);
+            assert!(r.norm() <= 1.0 + 1e-9);
+            assert!((u - Vector::new(2.0 * r.x, -2.0 * r.y)).norm() < 1e-12);
+        }
+        assert!(particles.position.iter().any(|r| r.norm() < 1e-12));
+    }
+}

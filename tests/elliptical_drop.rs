@@ -1,0 +1,112 @@
+//! The elliptical drop (cases/elliptical-drop-coarse.toml: Monaghan 1994, R = 1 m,
+//! A0 = 1 1/s, R/d0 = 20, 1257 particles) against its exact solution
+//! (src/scenarios/elliptical_drop.rs), run to A0 t = 0.15 on 2 ranks, HL and CHL, and on
+//! 1 rank (CHL).
+//!
+//! Up to A0 t = 0.15 the drop's y-spacing stays above the collision distance (b > 0.86 R),
+//! the shifting barely moves the particles, and the projection holds the shape and the
+//! pressure. Tolerances, with what this build measured beside them:
+//! - the semi-axes within 0.1 % of the exact ones at every sample (0.06 %, HL and CHL);
+//! - the pressure error, rms over the particles of p_i less the exact field at their
+//!   positions over the exact centre pressure, below 6 % at the end and on average over the
+//!   samples (4.4 % and 4.4 % CHL, 4.5 % and 4.4 % HL);
+//! - the centre probe's RMSE against the exact centre pressure after the first 0.01 s (the
+//!   projection's start: the first step reads 309 Pa for 500) below 25 Pa, 5 % of its
+//!   initial 500 Pa (CHL 15.1 Pa, HL 14.7 Pa);
+//! - 1 vs 2 ranks: the semi-axes agree to 1e-6 R and the pressure errors to 1e-3.
+
+mod common;
+
+use common::{mpirun, read_summary, scratch_dir, write_case};
+use std::path::PathBuf;
+use std::time::Duration;
+
+const LIMIT: Duration = Duration::from_secs(600);
+
+fn run(ranks: usize, laplacian: &str) -> PathBuf {
+    let tag = format!("elliptical-drop-{laplacian}-{ranks}");
+    let text =
+        std::fs::read_to_string(common::repo_root().join("cases/elliptical-drop-coarse.toml"))
+            .expect("read case");
+    assert!(text.contains("end = 0.76 ") && text.contains("laplacian = \"chl\""));
+    let text = text.replace("end = 0.76 ", "end = 0.15 ").replace(
+        "laplacian = \"chl\"",
+        &format!("laplacian = \"{laplacian}\""),
+    );
+    let dir = scratch_dir(&tag);
+    let case = write_case(&dir, "elliptical-drop.toml", &text);
+    let out = dir.join("out");
+    let out_arg = out.display().to_string();
+    let finished = mpirun(ranks, &["run", &case, "--out", &out_arg, "--quiet"], LIMIT);
+    assert_eq!(finished.code, Some(0), "{tag}: {}", finished.describe());
+    out
+}
+
+/// `drop.csv` rows: (A0 t, a/R, exact a/R, b/R, exact b/R, pressure error).
+fn drop_series(dir: &std::path::Path) -> Vec<[f64; 6]> {
+    let text = std::fs::read_to_string(dir.join("drop.csv")).expect("drop.csv");
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("time,A0_t,a_over_R,a_over_R_exact,b_over_R,b_over_R_exact,centre_pressure_exact,pressure_error")
+    );
+    lines
+        .map(|line| {
+            let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+            [v[1], v[2], v[3], v[4], v[5], v[7]]
+        })
+        .collect()
+}
+
+fn check_against_exact(dir: &std::path::Path, label: &str) {
+    let summary = read_summary(dir);
+    assert_eq!(summary["status"], "complete", "{label}");
+    let figures = &summary["results"]["elliptical_drop"];
+    let number = |key: &str| {
+        figures[key]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{label}: {key}"))
+    };
+    assert!((number("final_a0_t") - 0.15).abs() < 1e-9, "{figures}");
+    // The drop has stretched: a/R = 1.1606 at A0 t = 0.15 (the exact solution's RK4).
+    assert!(
+        (number("final_a_over_r_exact") - 1.1606).abs() < 1e-4,
+        "{figures}"
+    );
+    assert!(
+        number("max_abs_relative_error_a") < 1e-3,
+        "{label}: {figures}"
+    );
+    assert!(
+        number("max_abs_relative_error_b") < 1e-3,
+        "{label}: {figures}"
+    );
+    assert!(number("final_pressure_error") < 0.06, "{label}: {figures}");
+    assert!(number("mean_pressure_error") < 0.06, "{label}: {figures}");
+    let centre = &summary["results"]["probes"][0];
+    assert_eq!(centre["name"], "centre");
+    let rmse = centre["rmse_vs_analytic_after_transient"]
+        .as_f64()
+        .expect("centre rmse");
+    assert!(rmse < 25.0, "{label}: centre RMSE {rmse} Pa");
+    let series = drop_series(dir);
+    assert_eq!(series.len(), number("samples") as usize);
+}
+
+#[test]
+fn the_drop_follows_the_exact_ellipse_with_hl_and_chl() {
+    let chl = run(2, "chl");
+    check_against_exact(&chl, "CHL, 2 ranks");
+    check_against_exact(&run(2, "hl"), "HL, 2 ranks");
+    let one = run(1, "chl");
+    check_against_exact(&one, "CHL, 1 rank");
+    let (two, one) = (drop_series(&chl), drop_series(&one));
+    assert_eq!(two.len(), one.len());
+    for (a, b) in two.iter().zip(&one) {
+        assert!(
+            (a[1] - b[1]).abs() < 1e-6 && (a[3] - b[3]).abs() < 1e-6,
+            "{a:?} vs {b:?}"
+        );
+        assert!((a[5] - b[5]).abs() < 1e-3, "{a:?} vs {b:?}");
+    }
+}
