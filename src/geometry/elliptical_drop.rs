@@ -56,4 +56,29 @@ mod tests {
         }
         assert!(particles.position.iter().any(|r| r.norm() < 1e-12));
     }
+
+    /// A drop too small for an interior, or one that is not stretched, is refused with file,
+    /// line, column and field; the case files build.
+    #[test]
+    fn bad_drops_are_refused_with_their_location() {
+        let text = "[case]\nname = \"d\"\n\n[geometry]\nkind = \"elliptical-drop\"\n\
+                    radius = 0.1\nstretch_rate = -1.0\n\n[particles]\nd0 = 0.05\n\n\
+                    [time]\nend = 0.1\ndt_max = 1e-3\n";
+        let error = crate::case::Case::from_str(text, std::path::Path::new("cases/d.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("cases/d.toml:6:10: geometry.radius: must be >= 2 re = 0.24 m"),
+            "{error}"
+        );
+        assert!(
+            error.contains("cases/d.toml:7:16: geometry.stretch_rate: must be > 0, got -1"),
+            "{error}"
+        );
+        for name in ["elliptical-drop.toml", "elliptical-drop-coarse.toml"] {
+            let case = crate::geometry::test_support::load_case(name);
+            let initial = crate::geometry::build_initial(&case).unwrap();
+            assert!(initial.kind_counts().fluid > 1000, "{name}");
+        }
+    }
 }
