@@ -41,7 +41,8 @@ def tank(case_path):
 
 
 def jet(case_path):
-    """HL and CHL runs of a jet case: the jets table's runs."""
+    """HL and CHL runs of a jet case (the jets table's runs), or of the elliptical drop (the
+    drop table's)."""
     stem = case_path.split("/")[-1][:-5]
     return [finished(runs.run(runs.set_laplacian(runs.case_text(case_path), scheme),
                               f"{stem}-{scheme}"))
@@ -75,6 +76,8 @@ PLOTS = {
     "jet": (lambda: jet("cases/jet-coarse.toml"), ["--smooth", "0.02"]),
     "perturbed-jet": (lambda: jet("cases/perturbed-jet-coarse.toml"), ["--smooth", "0.02"]),
     "diffusion": (diffusion, []),
+    # the elliptical drop's centre pressure against the exact one (the drop table's runs)
+    "elliptical-drop": (lambda: jet("cases/elliptical-drop.toml"), []),
 }
 
 

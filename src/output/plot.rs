@@ -6,7 +6,8 @@
 //! with its unit (`p [Pa]`, `n/n0 [-]`, `|u| [m/s]`, `phi [-]`); one line per run, labelled
 //! from its `summary.json` ([`legend_labels`]); the analytical pressure of the first run that
 //! has one, drawn once, in black, on top: `rho |g_d(t)| (h - y)` in a tank, `rho U^2 / 2` on
-//! a jet's plate ([`crate::scenarios::flow_probes::analytic_pressure`]). The y range spans
+//! a jet's plate, the exact field in the elliptical drop
+//! ([`crate::scenarios::flow_probes::analytic_pressure`]). The y range spans
 //! the 0.5 to 99.5 percentiles of the runs' samples (and the whole analytical curve), padded
 //! by 5 %: the jets' pressure has isolated spikes of one sample that would otherwise flatten
 //! the rest; a sample outside the range is clipped at the panel's edge, never dropped from
@@ -94,13 +95,15 @@ fn quantity_axis(quantity: &str) -> String {
 }
 
 /// What the analytical column of probe `name` is (from the run's statistics: a jet's
-/// pressure probe has a steady value).
+/// pressure probe has a steady value, an elliptical drop's results its figures).
 fn analytic_label(summary: &RunSummary, name: &str) -> String {
     let jet = summary
         .probe_statistics(name)
         .is_some_and(|p| !p["steady"].is_null());
     if jet {
         "analytic: ρU²/2 (Bernoulli)".to_string()
+    } else if summary.json["results"]["elliptical_drop"].is_object() {
+        "exact: elliptical drop (Monaghan 1994)".to_string()
     } else {
         "analytic: ρ|g_d(t)|(h − y)".to_string()
     }
