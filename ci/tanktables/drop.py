@@ -11,6 +11,8 @@ from . import runs
 CASES = [
     ("cases/elliptical-drop-coarse.toml", 20, None, "as shipped"),
     ("cases/elliptical-drop.toml", 50, None, "as shipped"),
+    # refinement: R/d0 = 100 (31 417 particles)
+    ("cases/elliptical-drop.toml", 100, lambda text: runs.set_d0(text, 0.01), "d0 changed"),
     ("cases/elliptical-drop-coarse.toml", 20, runs.drop_shifting, "no shifting"),
     ("cases/elliptical-drop.toml", 50, runs.drop_shifting, "no shifting"),
     ("cases/elliptical-drop-coarse.toml", 20,
@@ -87,6 +89,7 @@ def drop():
     lines += ["", "Monaghan's (1994) elliptical drop, R = 1 m, A0 = 1 1/s, no walls or gravity "
               "(`cases/elliptical-drop-coarse.toml`, R/d0 = 20, 1257 particles; "
               "`cases/elliptical-drop.toml`, R/d0 = 50, 7845 particles; to A0 t = 0.76), the "
+              "d0 changed: `cases/elliptical-drop.toml` with `d0 = 0.01` (31417 particles); the "
               "sample nearest each A0 t: the semi-axes from the fluid's second moments against "
               "the exact ellipse, the pressure error (rms over the fluid particles of p less "
               "the exact field at their positions, over the exact centre pressure) and the "
