@@ -42,6 +42,25 @@ def irregular(text, amplitude):
 TIMES = (0.1, 0.2, 0.4, 0.76)
 
 
+def _wendland(r, re):
+    """The kernel of eq. 26, w = (1 - r/re)^4 (1 + 4 r/re) for 0 < r < re."""
+    s = r / re
+    return (1 - s) ** 4 * (1 + 4 * s) if 0 < s < 1 else 0.0
+
+
+def stretched_lattice_pnd(a_over_r, re_over_d0=2.4):
+    """n/n0 - 1 at a node of the square lattice stretched by a/R along x and squeezed by
+    b/R = R/a along y (the exact flow's map, area kept): what the PND of a drop whose
+    particles kept their lattice reads at that stretch."""
+    reach = range(-8, 9)
+
+    def pnd(sx, sy):
+        return sum(_wendland(((i * sx) ** 2 + (j * sy) ** 2) ** 0.5, re_over_d0)
+                   for i in reach for j in reach)
+
+    return pnd(a_over_r, 1 / a_over_r) / pnd(1.0, 1.0) - 1
+
+
 def _records(run_dir, name):
     """The rows of the csv file `name` of the run in `run_dir`."""
     with (runs.ROOT / run_dir / name).open() as f:
@@ -57,8 +76,8 @@ def drop():
     """One row per case, scheme and time of TIMES."""
     lines = [
         "| case | scheme | A0 t | a / R (exact) | b / R (exact) | error of a, b | pressure error "
-        "| centre p (Pa) (exact) |",
-        "|---|---|---:|---:|---:|---:|---:|---:|",
+        "| centre p (Pa) (exact) | stretched lattice: n/n0 - 1 |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for case, ratio, edit, what in CASES:
         for scheme in ("hl", "chl"):
@@ -70,7 +89,7 @@ def drop():
             label = f"R/d0 = {ratio}, {what}"
             if outcome["status"] != "done":
                 lines.append(f"| {label} | {scheme.upper()} | blew up at t = "
-                             f"{outcome['time']:.3f} s | | | | | |")
+                             f"{outcome['time']:.3f} s | | | | | | |")
                 continue
             shape = _records(outcome["run_dir"], "drop.csv")
             probes = _records(outcome["run_dir"], "probes.csv")
@@ -85,7 +104,8 @@ def drop():
                     f"| {a:.4f} ({a_exact:.4f}) | {b:.4f} ({b_exact:.4f}) "
                     f"| {100 * (a / a_exact - 1):+.2f} %, {100 * (b / b_exact - 1):+.2f} % "
                     f"| {100 * float(row['pressure_error']):.1f} % "
-                    f"| {float(probe['centre.pressure']):.0f} ({float(probe['centre.analytic']):.0f}) |")
+                    f"| {float(probe['centre.pressure']):.0f} ({float(probe['centre.analytic']):.0f}) "
+                    f"| {100 * stretched_lattice_pnd(a_exact):+.2f} % |")
     lines += ["", "Monaghan's (1994) elliptical drop, R = 1 m, A0 = 1 1/s, no walls or gravity "
               "(`cases/elliptical-drop-coarse.toml`, R/d0 = 20, 1257 particles; "
               "`cases/elliptical-drop.toml`, R/d0 = 50, 7845 particles; to A0 t = 0.76), the "
@@ -93,7 +113,8 @@ def drop():
               "sample nearest each A0 t: the semi-axes from the fluid's second moments against "
               "the exact ellipse, the pressure error (rms over the fluid particles of p less "
               "the exact field at their positions, over the exact centre pressure) and the "
-              "centre particle's pressure; no shifting: `[scheme.shifting]` removed, no "
+              "centre particle's pressure; stretched lattice: the PND at a node of the square lattice "
+              "(re = 2.4 d0) stretched by the exact a/R and b/R, against n0; no shifting: `[scheme.shifting]` removed, no "
               "collisions: `[scheme.collision]` removed, the tanks' lattice normalisation: "
               "`laplacian_normalisation = \"lattice\"`, irregular start: every particle displaced at "
               "t = 0 by up to 0.05 d0 in x and y (uniform, seed 2015, as `cases/exponential.toml`). "
