@@ -7,7 +7,8 @@ use toml::de::{DeTable, DeValue, ValueDeserializer};
 
 use super::error::{CaseError, CaseErrorKind, CaseIssue};
 use super::geometry::{
-    Geometry, GridPoissonGeometry, JetGeometry, TankGeometry, UnitSquareGeometry,
+    DamBreakGeometry, EllipticalDropGeometry, Geometry, GridPoissonGeometry, JetGeometry,
+    TankGeometry, UnitSquareGeometry,
 };
 use super::physics::{ConstantGravity, ExponentialGravity, SinusoidalGravity};
 use super::schema::Case;
@@ -137,6 +138,8 @@ fn refine_tagged_table_error(
     let refined = match (*path, kind.as_str()) {
         ("geometry", "tank") => TankGeometry::deserialize(deserializer).err(),
         ("geometry", "jet") => JetGeometry::deserialize(deserializer).err(),
+        ("geometry", "dam-break") => DamBreakGeometry::deserialize(deserializer).err(),
+        ("geometry", "elliptical-drop") => EllipticalDropGeometry::deserialize(deserializer).err(),
         ("geometry", "unit-square") => UnitSquareGeometry::deserialize(deserializer).err(),
         ("geometry", "grid-poisson") => GridPoissonGeometry::deserialize(deserializer).err(),
         (_, "constant") => ConstantGravity::deserialize(deserializer).err(),

@@ -196,7 +196,7 @@ fn check_geometry(check: &mut Checker, case: &Case) {
         Geometry::Tank(tank) => check_tank(check, tank, d0, re_over_d0),
         Geometry::Jet(jet) => check_jet(check, jet, d0, re_over_d0),
         Geometry::DamBreak(dam) => check_dam_break(check, dam, d0, re_over_d0),
-        Geometry::EllipticalDrop(drop) => check_drop(check, drop, d0, re_over_d0),
+        Geometry::EllipticalDrop(drop) => check_drop(check, case, drop, d0, re_over_d0),
         Geometry::UnitSquare(square) => check_unit_square(check, square),
         Geometry::GridPoisson(grid) => {
             if grid.cells < 2 {
@@ -299,8 +299,30 @@ fn check_jet(check: &mut Checker, jet: &JetGeometry, d0: f64, re_over_d0: f64) {
     check_layers(check, jet.wall_layers, jet.dummy_layers, re_over_d0);
 }
 
-/// The drop needs an interior: a radius of at least twice the kernel radius.
-fn check_drop(check: &mut Checker, drop: &EllipticalDropGeometry, d0: f64, re_over_d0: f64) {
+/// The drop needs an interior: a radius of at least twice the kernel radius; and its exact
+/// solution holds for an inviscid drop without gravity only.
+fn check_drop(
+    check: &mut Checker,
+    case: &Case,
+    drop: &EllipticalDropGeometry,
+    d0: f64,
+    re_over_d0: f64,
+) {
+    if !matches!(case.physics.gravity, Gravity::None {}) {
+        check.fail(
+            "physics.gravity",
+            "must be { kind = \"none\" } for an elliptical drop (its exact solution has no body force)",
+        );
+    }
+    if case.physics.kinematic_viscosity != 0.0 {
+        check.fail(
+            "physics.kinematic_viscosity",
+            format!(
+                "must be 0 for an elliptical drop (its exact solution is inviscid), got {}",
+                Num(case.physics.kinematic_viscosity)
+            ),
+        );
+    }
     check.positive("geometry.radius", drop.radius);
     check.positive("geometry.stretch_rate", drop.stretch_rate);
     let smallest = 2.0 * re_over_d0 * d0;

@@ -10,6 +10,17 @@ use super::{InitialParticles, ParticleBuilder};
 use crate::case::EllipticalDropGeometry;
 use crate::particles::{ParticleKind, Vector};
 
+/// Sets every particle's velocity to the drop's linear field `(A0 x, -A0 y)` at its position.
+pub fn set_linear_velocity(drop: &EllipticalDropGeometry, initial: &mut InitialParticles) {
+    let particles = &mut initial.particles;
+    for (velocity, position) in particles.velocity.iter_mut().zip(&particles.position) {
+        *velocity = Vector::new(
+            drop.stretch_rate * position.x,
+            -drop.stretch_rate * position.y,
+        );
+    }
+}
+
 /// The drop's particles at d0 (module doc).
 pub fn build(drop: &EllipticalDropGeometry, d0: f64) -> InitialParticles {
     let reach = (drop.radius / d0).floor() as i64;
@@ -21,14 +32,12 @@ pub fn build(drop: &EllipticalDropGeometry, d0: f64) -> InitialParticles {
                 continue;
             }
             let position = Vector::new(i as f64 * d0, j as f64 * d0);
-            let velocity = Vector::new(
-                drop.stretch_rate * position.x,
-                -drop.stretch_rate * position.y,
-            );
-            builder.push(position, velocity, ParticleKind::Fluid, 0);
+            builder.push(position, Vector::zeros(), ParticleKind::Fluid, 0);
         }
     }
-    builder.finish()
+    let mut initial = builder.finish();
+    set_linear_velocity(drop, &mut initial);
+    initial
 }
 
 #[cfg(test)]
@@ -79,6 +88,35 @@ mod tests {
             let case = crate::geometry::test_support::load_case(name);
             let initial = crate::geometry::build_initial(&case).unwrap();
             assert!(initial.kind_counts().fluid > 1000, "{name}");
+        }
+        let text = text
+            .replace("radius = 0.1", "radius = 1.0")
+            .replace("stretch_rate = -1.0", "stretch_rate = 1.0")
+            + "\n[physics]\nkinematic_viscosity = 1e-6\ngravity = { kind = \"constant\", g = 9.81 }\n";
+        let error = crate::case::Case::from_str(&text, std::path::Path::new("cases/d.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("physics.gravity: must be { kind = \"none\" }")
+                && error.contains("physics.kinematic_viscosity: must be 0"),
+            "{error}"
+        );
+    }
+
+    /// A disordered drop starts on the exact flow: the linear field at the displaced
+    /// positions.
+    #[test]
+    fn a_disordered_drop_moves_with_the_linear_field() {
+        let mut case = crate::geometry::test_support::load_case("elliptical-drop-coarse.toml");
+        case.initial.disorder.amplitude_over_d0 = 0.05;
+        let initial = crate::geometry::build_initial(&case).unwrap();
+        let moved = (0..initial.particles.len())
+            .filter(|&k| initial.displacement[k].norm() > 0.0)
+            .count();
+        assert!(moved > 1000, "{moved}");
+        for k in 0..initial.particles.len() {
+            let (r, u) = (initial.particles.position[k], initial.particles.velocity[k]);
+            assert!((u - Vector::new(r.x, -r.y)).norm() < 1e-12, "{k}: {r} {u}");
         }
     }
 }

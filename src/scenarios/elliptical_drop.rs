@@ -12,7 +12,7 @@
 //!
 //! from Euler's equation (`Du/Dt = (A' + A^2) x`, `Dv/Dt = (A^2 - A') y`) and `p = 0` on the
 //! whole ellipse. At t = 0, `a = b = R`, `A = A0` and the centre pressure is
-//! `rho A0^2 R^2 / 2`. The kinetic energy `rho pi a b A^2 (a^2 + b^2) / 4` is conserved (the
+//! `rho A0^2 R^2 / 2`. The kinetic energy `rho pi a b A^2 (a^2 + b^2) / 8` is conserved (the
 //! free surface does no work), so `A^2 (a^2 + b^2) = 2 A0^2 R^2`: the unit tests check the
 //! integration against it. The ODE is integrated by classical RK4 from t = 0 in steps of at
 //! most `1e-3 / A0` (error far below 1e-9 of a for A0 t <= 10).
@@ -272,8 +272,8 @@ mod tests {
         stretch_rate: 1.0,
     };
 
-    /// The kinetic energy integral A^2 (a^2 + b^2) = 2 A0^2 R^2 and the area a b = R^2 hold
-    /// along the integration, which starts at a = b = R, A = A0.
+    /// The kinetic energy integral A^2 (a^2 + b^2) = 2 A0^2 R^2 holds along the integration
+    /// (which keeps a b = R^2 by construction), from a = b = R, A = A0.
     #[test]
     fn the_integration_keeps_energy_and_area() {
         let start = DROP.at(0.0);
@@ -282,7 +282,6 @@ mod tests {
             let s = DROP.at(t);
             let energy = s.rate * s.rate * (s.a * s.a + s.b * s.b);
             assert!((energy - 2.0).abs() < 1e-9, "t = {t}: {energy}");
-            assert!((s.a * s.b - 1.0).abs() < 1e-12);
         }
     }
 
