@@ -21,7 +21,8 @@ pub fn set_linear_velocity(drop: &EllipticalDropGeometry, initial: &mut InitialP
     }
 }
 
-/// The drop's particles at d0 (module doc).
+/// The drop's particles at d0 (module doc), at rest: [`crate::geometry::build_initial`] gives
+/// them the linear field once, after any `[initial] disorder` has moved them.
 pub fn build(drop: &EllipticalDropGeometry, d0: f64) -> InitialParticles {
     let reach = (drop.radius / d0).floor() as i64;
     let limit = (drop.radius / d0).powi(2) * (1.0 + 1e-9);
@@ -35,9 +36,7 @@ pub fn build(drop: &EllipticalDropGeometry, d0: f64) -> InitialParticles {
             builder.push(position, Vector::zeros(), ParticleKind::Fluid, 0);
         }
     }
-    let mut initial = builder.finish();
-    set_linear_velocity(drop, &mut initial);
-    initial
+    builder.finish()
 }
 
 #[cfg(test)]
@@ -52,7 +51,8 @@ mod tests {
             radius: 1.0,
             stretch_rate: 2.0,
         };
-        let initial = build(&drop, 0.05);
+        let mut initial = build(&drop, 0.05);
+        set_linear_velocity(&drop, &mut initial);
         let particles = &initial.particles;
         assert_eq!(particles.len(), 1257);
         assert_eq!(initial.kind_counts().fluid, 1257);

@@ -143,8 +143,8 @@ pub fn build_initial(case: &Case) -> Result<InitialParticles, String> {
     let target = disorder::DisorderTarget::for_geometry(&case.geometry, &case.initial.disorder);
     disorder::apply(&case.initial.disorder, target, &mut initial);
     if let Geometry::EllipticalDrop(drop) = &case.geometry {
-        // the linear field at the displaced positions, so that a disordered drop still starts
-        // on the exact solution's flow
+        // the linear field, set here rather than in `build`, at the displaced positions: a
+        // disordered drop still starts on the exact solution's flow
         elliptical_drop::set_linear_velocity(drop, &mut initial);
     }
     Ok(initial)

@@ -167,7 +167,7 @@ pub fn probe_statistics(case: &Case, series: &ProbeSeries, end: f64) -> Vec<Prob
                 .filter(|&s| series.times[s] > transient_end)
                 .collect();
             let analytic = series.analytic[k].as_ref();
-            let tank_analytic = analytic.filter(|_| rmse_against_analytic);
+            let rmse_analytic = analytic.filter(|_| rmse_against_analytic);
             let pick = |v: &[f64], idx: &[usize]| idx.iter().map(|&s| v[s]).collect::<Vec<_>>();
             let pnd = probe.quantity == ProbeQuantity::PndRatio;
             let pressure = probe.quantity == ProbeQuantity::Pressure;
@@ -175,8 +175,8 @@ pub fn probe_statistics(case: &Case, series: &ProbeSeries, end: f64) -> Vec<Prob
                 name: probe.name.clone(),
                 quantity: probe.quantity,
                 samples: values.len(),
-                rmse_vs_analytic: tank_analytic.map(|a| rmse(values, a)),
-                rmse_vs_analytic_after_transient: tank_analytic
+                rmse_vs_analytic: rmse_analytic.map(|a| rmse(values, a)),
+                rmse_vs_analytic_after_transient: rmse_analytic
                     .map(|a| rmse(&pick(values, &after), &pick(a, &after))),
                 mean_last_window: mean_of(values),
                 analytic_mean_last_window: analytic.map(|a| mean_of(a)),
