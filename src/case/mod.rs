@@ -49,9 +49,9 @@ pub use physics::{
 };
 pub use schema::{
     Case, CaseInfo, Collision, CorrectionSupport, Disorder, DisorderDirection,
-    DisorderDistribution, DummyPressure, GradientScheme, Initial, LaplacianNormalisation, Output,
-    Particles, Petsc, Probe, ProbeQuantity, ProbeSampling, Scheme, Shifting, TimeControl, TimeMode,
-    WallSurface,
+    DisorderDistribution, DummyPressure, GradientScheme, HsDivergence, Initial,
+    LaplacianNormalisation, Output, Particles, Petsc, Probe, ProbeQuantity, ProbeSampling, Scheme,
+    Shifting, TimeControl, TimeMode, WallSurface,
 };
 pub use validate::FieldProblem;
 

@@ -113,6 +113,16 @@ pub enum CorrectionSupport {
     Truncated,
 }
 
+/// How the HS source reads the divergence of u* (see [`Scheme::hs_divergence`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HsDivergence {
+    /// `div u* = -(1/n0) (Dn/Dt)*`, the PND rate of eq. 2 (the paper's HS, eq. 3).
+    PndRate,
+    /// `div u*` = the trace of the GC-corrected velocity gradient (not the paper's).
+    CorrectedVelocity,
+}
+
 /// Which wall particles the free-surface criteria may flag (see [`Scheme::wall_surface`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -151,6 +161,11 @@ pub struct Scheme {
     pub laplacian_normalisation: LaplacianNormalisation,
     /// Higher-order source term (HS, eq. 3). Default: true.
     pub hs: bool,
+    /// How the HS source reads `div u*`: `"pnd-rate"` (the paper's, `-(1/n0) Dn/Dt`, eqs.
+    /// 2-3) or `"corrected-velocity"` (not the paper's: the trace of GC's velocity gradient,
+    /// exact for linear fields on any arrangement; src/operators/divergence.rs). Needs
+    /// `hs = true`. Default: `"pnd-rate"`.
+    pub hs_divergence: HsDivergence,
     /// Error-compensating source terms (ECS). Default: true.
     pub ecs: bool,
     /// Gradient for the velocity correction. Default: `"gc"`.
@@ -190,6 +205,7 @@ impl Default for Scheme {
             laplacian: LaplacianScheme::Chl,
             laplacian_normalisation: LaplacianNormalisation::None,
             hs: true,
+            hs_divergence: HsDivergence::PndRate,
             ecs: true,
             gradient: GradientScheme::Gc,
             surface_pnd_ratio: 0.97,

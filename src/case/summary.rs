@@ -6,8 +6,8 @@ use super::error::Num;
 use super::geometry::{Geometry, InflowPressure, InflowRows, JetGeometry};
 use super::physics::Gravity;
 use super::schema::{
-    Case, DisorderDirection, DisorderDistribution, DummyPressure, GradientScheme, TimeMode,
-    WallSurface,
+    Case, DisorderDirection, DisorderDistribution, DummyPressure, GradientScheme, HsDivergence,
+    TimeMode, WallSurface,
 };
 use crate::operators::LaplacianScheme;
 
@@ -145,7 +145,10 @@ impl Case {
         let scheme = &self.scheme;
         let mut name = vec!["MPS"];
         if scheme.hs {
-            name.push("HS");
+            name.push(match scheme.hs_divergence {
+                HsDivergence::PndRate => "HS",
+                HsDivergence::CorrectedVelocity => "HS(div u)",
+            });
         }
         // The standard MPS Laplacian has no token of its own (the paper's MPS-HS-ECS-GC).
         match scheme.laplacian {

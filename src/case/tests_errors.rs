@@ -253,6 +253,13 @@ fn inconsistent_geometry_and_ranges() {
         message(&format!("{BASE}{shifting}\n")),
         "cases/x.toml:27:15: scheme.shifting.coefficient: must be > 0, got 0"
     );
+    let divergence = "[scheme]\nhs = false\nhs_divergence = \"corrected-velocity\"";
+    assert_eq!(
+        message(&format!("{BASE}{divergence}\n")),
+        "cases/x.toml:28:17: scheme.hs_divergence: reads div u* for the HS source, so it needs \
+         `hs = true` (without HS the source is the standard PND deviation, which has no \
+         divergence to read)"
+    );
     let snapshots = "[output]\nsnapshots = true";
     assert_eq!(
         message(&format!("{BASE}{snapshots}\n")),

@@ -9,7 +9,7 @@ use super::geometry::{
     UnitSquareGeometry,
 };
 use super::physics::Gravity;
-use super::schema::{Case, ProbeQuantity};
+use super::schema::{Case, HsDivergence, ProbeQuantity};
 
 /// A value that fails a check, without a place in a file.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -395,6 +395,13 @@ fn check_scheme(check: &mut Checker, case: &Case) {
     );
     if let Some(ratio) = scheme.surface_neighbour_ratio {
         check.in_half_open_above("scheme.surface_neighbour_ratio", ratio, 0.0, 1.0);
+    }
+    if !scheme.hs && scheme.hs_divergence != HsDivergence::PndRate {
+        check.fail(
+            "scheme.hs_divergence",
+            "reads div u* for the HS source, so it needs `hs = true` (without HS the source is \
+             the standard PND deviation, which has no divergence to read)",
+        );
     }
     if let Some(collision) = &scheme.collision {
         let distance = collision.distance_over_d0;

@@ -4,8 +4,8 @@
 use super::collision::CollisionParameters;
 use super::shifting::Shifting;
 use crate::case::{
-    Case, CorrectionSupport, DummyPressure, Geometry, GradientScheme, Gravity, InflowPressure,
-    LaplacianNormalisation, WallSurface,
+    Case, CorrectionSupport, DummyPressure, Geometry, GradientScheme, Gravity, HsDivergence,
+    InflowPressure, LaplacianNormalisation, WallSurface,
 };
 use crate::kernel::Wendland;
 use crate::operators::corrective::{CorrectionCriteria, Corrector};
@@ -28,6 +28,8 @@ pub struct FluidModel {
     pub kinematic_viscosity: f64,
     pub gravity: Gravity,
     pub hs: bool,
+    /// How HS reads div u* (the PND rate, the paper's, or the corrected velocity divergence).
+    pub hs_divergence: HsDivergence,
     pub ecs: bool,
     pub gradient: GradientScheme,
     pub surface_pnd_ratio: f64,
@@ -79,6 +81,7 @@ impl FluidModel {
             kinematic_viscosity: case.physics.kinematic_viscosity,
             gravity: case.physics.gravity.clone(),
             hs: scheme.hs,
+            hs_divergence: scheme.hs_divergence,
             ecs: scheme.ecs,
             gradient: scheme.gradient,
             surface_pnd_ratio: scheme.surface_pnd_ratio,
@@ -120,7 +123,10 @@ impl FluidModel {
     pub fn scheme_name(&self) -> String {
         let mut name = String::from("MPS");
         if self.hs {
-            name.push_str("-HS");
+            name.push_str(match self.hs_divergence {
+                HsDivergence::PndRate => "-HS",
+                HsDivergence::CorrectedVelocity => "-HS(div u)",
+            });
         }
         name.push('-');
         name.push_str(&self.laplacian.scheme.name().to_uppercase());

@@ -26,7 +26,7 @@ use super::collision::apply_collisions;
 use super::dummies::DummyMirrors;
 use super::model::FluidModel;
 use super::shifting::ShiftReport;
-use super::sources::ppe_source;
+use super::sources::{hs_rate, ppe_source};
 use crate::case::{CorrectionSupport, DummyPressure, GradientScheme, InflowPressure, WallSurface};
 use crate::domain::Domain;
 use crate::neighbours::{NeighbourList, VerletNeighbours};
@@ -333,13 +333,7 @@ impl ProjectionStep {
             let nb = buffers.neighbours.of(i);
             let pnd = particle_number_density(i, nb, &particles.position, &model.kernel);
             particles.pnd[i] = pnd;
-            buffers.rate_star[i] = pnd_rate(
-                i,
-                nb,
-                &particles.position,
-                &particles.velocity,
-                &model.kernel,
-            );
+            buffers.rate_star[i] = hs_rate(model, i, nb, &particles.position, &particles.velocity);
             let low_pnd = pnd < model.surface_pnd_ratio * n0;
             let few_neighbours = model
                 .surface_neighbour_ratio

@@ -7,6 +7,7 @@
 pub mod accuracy;
 pub mod clouds;
 pub mod corrective;
+pub mod divergence;
 pub mod gradient;
 pub mod laplacian;
 pub mod lattice;

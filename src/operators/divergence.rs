@@ -1,0 +1,125 @@
+//! The corrected velocity divergence: an alternative reading of `div u*` for the HS source
+//! (not the paper's; `[scheme] hs_divergence = "corrected-velocity"`).
+//!
+//! ```text
+//! (div u)_i = (1/n0) sum_j (u_j - u_i) . (B_i r_ij) w_ij / r^2,
+//!     B_i   = [ (1/n0) sum_j w_ij r_ij r_ij^T / r^2 ]^{-1}          (GC's matrix, eq. 13)
+//! ```
+//! the trace of GC's velocity gradient (eq. 12 applied to each component of u), so exact for
+//! any linear velocity field on any arrangement where B_i can be inverted. The paper's HS
+//! source reads the divergence from the PND rate, `div u ~ -(1/n0) Dn/Dt` (eqs. 2-3), which
+//! is zero for a linear solenoidal field only on an isotropic arrangement: on a lattice
+//! stretched along one axis and squeezed along the other (the elliptical drop, a stagnation
+//! point) `Dn/Dt` grows with the stretch and the source takes it for a compression.
+//! Where B_i cannot be inverted the MPS divergence `(D/n0) sum_j (u_j - u_i) . r_ij w / r^2`
+//! is used (the GC gradient's fallback).
+
+use crate::operators::corrective::Corrector;
+use crate::particles::{Matrix, Vector, DIM};
+
+/// `(div u)_i` over `neighbours`, as the module says: the corrected form, or the MPS form
+/// where B_i is rejected by the corrector's criteria.
+pub fn corrected_divergence(
+    corrector: &Corrector,
+    i: usize,
+    neighbours: &[u32],
+    positions: &[Vector],
+    velocities: &[Vector],
+) -> f64 {
+    let (xi, ui) = (positions[i], velocities[i]);
+    // sum_j w/r^2 (u_j - u_i) r_ij^T (the uncorrected velocity gradient, times n0) and the
+    // moment sum_j w/r^2 r_ij r_ij^T
+    let mut gradient = Matrix::zeros();
+    let mut moment = Matrix::zeros();
+    for &j in neighbours {
+        let j = j as usize;
+        let r_ij = positions[j] - xi;
+        let r2 = r_ij.norm_squared();
+        let weight = corrector.kernel.w(r2.sqrt()) / r2;
+        gradient += weight * ((velocities[j] - ui) * r_ij.transpose());
+        moment += weight * (r_ij * r_ij.transpose());
+    }
+    let n0 = corrector.n0;
+    match corrector.invert_gc(&(moment / n0)) {
+        Ok(b_i) => (gradient * b_i).trace() / n0,
+        Err(_) => gradient.trace() * DIM as f64 / n0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::Wendland;
+    use crate::operators::clouds::LatticeCloud;
+    use crate::operators::corrective::CorrectionCriteria;
+    use crate::operators::pnd::{pnd_rate, LatticeConstants};
+
+    fn setup(d0: f64) -> Corrector {
+        let kernel = Wendland::new(2.4 * d0);
+        let lattice = LatticeConstants::from_lattice(&kernel, d0);
+        Corrector::new(kernel, &lattice, CorrectionCriteria::default())
+    }
+
+    /// u = G x + c with a general (not solenoidal) G: div u = tr G = 0.5.
+    fn linear_velocity(x: &Vector) -> Vector {
+        let g = Matrix::from_fn(|r, c| [[1.25, -0.5], [2.0, -0.75]][r % 2][c % 2]);
+        g * x + Vector::from_fn(|d, _| 0.3 - 0.1 * d as f64)
+    }
+
+    #[test]
+    fn exact_for_linear_velocity_on_stretched_and_perturbed_clouds() {
+        let d0 = 0.02;
+        let corrector = setup(d0);
+        for (stretch, seed) in [(1.0, 1u64), (1.35, 2), (1.6, 3)] {
+            let mut cloud = LatticeCloud::square(9, d0);
+            cloud.perturb(0.15 * d0, seed);
+            // stretch x by `stretch`, squeeze y by 1/stretch (area kept)
+            for x in cloud.positions.iter_mut() {
+                x[0] *= stretch;
+                x[DIM - 1] /= stretch;
+            }
+            let list = cloud.neighbour_list(corrector.kernel.re);
+            let velocities: Vec<Vector> = cloud.positions.iter().map(linear_velocity).collect();
+            let mut interior = 0;
+            for (i, k) in cloud.lattice_index.iter().enumerate() {
+                if k.iter().any(|&c| c.abs() > 4) {
+                    continue;
+                }
+                let div =
+                    corrected_divergence(&corrector, i, list.of(i), &cloud.positions, &velocities);
+                assert!(
+                    (div - 0.5).abs() < 1e-10,
+                    "stretch {stretch}, particle {i}: {div}"
+                );
+                interior += 1;
+            }
+            assert!(interior > 0);
+        }
+    }
+
+    #[test]
+    fn the_pnd_rate_reads_a_stretched_lattice_as_compressed_and_this_does_not() {
+        // the elliptical drop's field u = (x, -y) on a lattice stretched by 1.35 along x
+        let d0 = 0.05;
+        let corrector = setup(d0);
+        let mut cloud = LatticeCloud::square(7, d0);
+        for x in cloud.positions.iter_mut() {
+            x[0] *= 1.35;
+            x[DIM - 1] /= 1.35;
+        }
+        let list = cloud.neighbour_list(corrector.kernel.re);
+        let velocities: Vec<Vector> = cloud
+            .positions
+            .iter()
+            .map(|x| Vector::from_fn(|d, _| if d == 0 { x[0] } else { -x[d] }))
+            .collect();
+        let centre = cloud.find_node(&[0; DIM]).unwrap();
+        let nb = list.of(centre);
+        let div = corrected_divergence(&corrector, centre, nb, &cloud.positions, &velocities);
+        assert!(div.abs() < 1e-12, "{div}");
+        // -(1/n0) Dn/Dt: the HS source's reading of the same field, a compression (< 0)
+        let from_pnd =
+            -pnd_rate(centre, nb, &cloud.positions, &velocities, &corrector.kernel) / corrector.n0;
+        assert!(from_pnd < -0.1, "{from_pnd}"); // -0.169 A0: 17 % of the strain rate
+    }
+}
