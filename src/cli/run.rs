@@ -176,6 +176,13 @@ fn to_json<T: serde::Serialize>(value: &T) -> Result<serde_json::Value, Failure>
         .map_err(|e| Failure::Io(format!("cannot serialise the results: {e}")))
 }
 
+/// Whether `--restart` can continue the case from a checkpoint: tanks and jets. A dam break
+/// or an elliptical drop records from t = 0 (its front or its exact-solution comparison) and
+/// is run whole.
+fn restartable(case: &Case) -> bool {
+    matches!(case.geometry, Geometry::Tank(_) | Geometry::Jet(_))
+}
+
 fn run_scenario(
     world: &SimpleCommunicator,
     case: &Case,
@@ -184,7 +191,7 @@ fn run_scenario(
     phases: &mut PhaseTimes,
 ) -> Result<Outcome, Failure> {
     let show = world.rank() == 0 && !args.quiet;
-    if args.restart.is_some() && !matches!(case.geometry, Geometry::Tank(_) | Geometry::Jet(_)) {
+    if args.restart.is_some() && !restartable(case) {
         return Err(Failure::Input(format!(
             "{}: --restart applies to tank and jet cases only",
             args.case.display()
@@ -375,9 +382,15 @@ fn run_scenario(
                 solver: solver_summary(projection.solver(), &iterations, None)?,
                 results: to_json(&result)?,
                 interrupted: result.interrupted_by.as_ref().map(|signal| {
+                    let how_to_go_on = if restartable(case) {
+                        "continue with --restart"
+                    } else {
+                        "this case type cannot be continued (--restart applies to tank and jet \
+                         cases only): run it again"
+                    };
                     format!(
                         "interrupted by {signal} after step {} (t = {:.6e} s); checkpoint {}; \
-                         continue with --restart",
+                         {how_to_go_on}",
                         result.steps,
                         result.simulated_time,
                         result.checkpoint.as_deref().unwrap_or("-")

@@ -17,9 +17,10 @@
 //! ([`crate::output::vtk`]), checkpoints every `output.checkpoint_steps` steps or
 //! `output.checkpoint_minutes` minutes and at the end ([`crate::checkpoint`]). A SIGINT or
 //! SIGTERM on any rank stops every rank after the same step (a reduction each step), with a
-//! checkpoint. A run can start from a checkpoint instead of the initial state (a restarted
-//! dam break's `front.csv` covers the restarted part of the run only: the front series is not
-//! in the checkpoint).
+//! checkpoint. A tank or jet run can start from a checkpoint instead of the initial state;
+//! `chlmps run` refuses `--restart` for a dam break or an elliptical drop, whose recorders
+//! (the front series, the exact-solution comparison) start at t = 0 and are not in the
+//! checkpoint.
 
 use super::dambreak_front::{DamBreakFigures, DamBreakFront};
 use super::elliptical_drop::{DropFigures, DropRecorder};
