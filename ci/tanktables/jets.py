@@ -154,6 +154,11 @@ PARTIAL_LATTICE_CORRECTION = ("CHL's C_i at the lattice value where the support 
 # instead of its nearest wall particle's pressure (the paper does not say how it reads D).
 KERNEL_AVERAGE_PROBE = ("`kernel-average` probe",
                         [(r'^sampling = "nearest-wall".*$', 'sampling = "kernel-average"')])
+# HS reading div u* from GC's corrected velocity gradient instead of the PND rate (not the
+# paper's; src/operators/divergence.rs): the stagnation flow's strained arrangement is then
+# not taken for a compression, and the PND no longer feeds back on the arrangement.
+CORRECTED_DIVERGENCE = ("HS from the corrected div u (`hs_divergence = \"corrected-velocity\"`)",
+                        [(r"^hs = true", 'hs = true\nhs_divergence = "corrected-velocity"')])
 NOISE_VARIANTS = [
     ("as shipped", []),
     LATTICE_NORMALISATION,
@@ -177,6 +182,7 @@ NOISE_VARIANTS = [
     ("no collisions, `mps-pmin` gradient, walls free surface only where dry",
      [DRY_WALLS_NO_COLLISIONS, PMIN_GRADIENT]),
     KERNEL_AVERAGE_PROBE,
+    CORRECTED_DIVERGENCE,
     # the 500 Pa question: the inflow as far above the plate as §4.3's (steady window 0.98-1.4 s)
     ("inflow at D = 2.5 W, to 1.4 s",
      [(r"^plate_distance = 0\.2 ", "plate_distance = 0.5 "), (r"^end = 0\.8 ", "end = 1.4 ")]),
@@ -262,6 +268,9 @@ SEED_VARIANTS = [
     (KERNEL_AVERAGE_PROBE[0], "kernel-average-probe", KERNEL_AVERAGE_PROBE[1],
      "with D read as the kernel-weighted mean of the fluid and wall particles within re "
      "(`sampling = \"kernel-average\"`; the dynamics as shipped)"),
+    (CORRECTED_DIVERGENCE[0], "corrected-divergence", CORRECTED_DIVERGENCE[1],
+     "with HS reading div u* from GC's corrected velocity gradient instead of the PND rate "
+     "(`hs_divergence = \"corrected-velocity\"`; not the paper's)"),
 ]
 
 
