@@ -14,6 +14,12 @@
 //!   projection's start: the first step reads 309 Pa for 500) below 25 Pa, 5 % of its
 //!   initial 500 Pa (CHL 15.1 Pa, HL 14.7 Pa);
 //! - 1 vs 2 ranks: the semi-axes agree to 1e-6 R and the pressure errors to 1e-3.
+//!
+//! By A0 t = 0.2 the lattice is stretched enough for the HS source's PND rate to read part of
+//! the strain as a compression (README, "Elliptical drop"): averaged over A0 t = 0.18-0.2 the
+//! centre pressure is above the exact one by more than 8 % (this build: HL +14.5 %, CHL
+//! +15.2 %), and within 4 % of it, and within a quarter of that excess, when HS reads div u*
+//! from the corrected velocity gradient (HL and CHL -1.3 %).
 
 mod common;
 
@@ -24,15 +30,33 @@ use std::time::Duration;
 const LIMIT: Duration = Duration::from_secs(600);
 
 fn run(ranks: usize, laplacian: &str) -> PathBuf {
-    let tag = format!("elliptical-drop-{laplacian}-{ranks}");
+    run_to(ranks, laplacian, "0.15", "")
+}
+
+/// The coarse drop with `laplacian`, to A0 t = `end`, with `scheme_line` (if any) added to
+/// its `[scheme]`.
+fn run_to(ranks: usize, laplacian: &str, end: &str, scheme_line: &str) -> PathBuf {
+    let variant = if scheme_line.is_empty() {
+        ""
+    } else {
+        "-variant"
+    };
+    let tag = format!("elliptical-drop-{laplacian}-{ranks}-{end}{variant}");
     let text =
         std::fs::read_to_string(common::repo_root().join("cases/elliptical-drop-coarse.toml"))
             .expect("read case");
-    assert!(text.contains("end = 0.76 ") && text.contains("laplacian = \"chl\""));
-    let text = text.replace("end = 0.76 ", "end = 0.15 ").replace(
-        "laplacian = \"chl\"",
-        &format!("laplacian = \"{laplacian}\""),
+    assert!(
+        text.contains("end = 0.76 ")
+            && text.contains("laplacian = \"chl\"")
+            && text.contains("\nhs = true\n")
     );
+    let text = text
+        .replace("end = 0.76 ", &format!("end = {end} "))
+        .replace(
+            "laplacian = \"chl\"",
+            &format!("laplacian = \"{laplacian}\""),
+        )
+        .replace("\nhs = true\n", &format!("\nhs = true\n{scheme_line}\n"));
     let dir = scratch_dir(&tag);
     let case = write_case(&dir, "elliptical-drop.toml", &text);
     let out = dir.join("out");
@@ -108,5 +132,66 @@ fn the_drop_follows_the_exact_ellipse_with_hl_and_chl() {
             "{a:?} vs {b:?}"
         );
         assert!((a[5] - b[5]).abs() < 1e-3, "{a:?} vs {b:?}");
+    }
+}
+
+/// The centre probe's pressure and its exact value, each averaged over the samples in
+/// [`from`, `to`] (the centre particle's pressure scatters by a few Pa from step to step).
+fn centre_mean(dir: &std::path::Path, from: f64, to: f64) -> (f64, f64) {
+    let text = std::fs::read_to_string(dir.join("probes.csv")).expect("probes.csv");
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("time,centre.pressure,centre.analytic"));
+    let window: Vec<(f64, f64)> = lines
+        .map(|line| {
+            let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+            (v[0], v[1], v[2])
+        })
+        .filter(|&(t, _, _)| t >= from - 1e-9 && t <= to + 1e-9)
+        .map(|(_, p, exact)| (p, exact))
+        .collect();
+    assert!(
+        window.len() >= 10,
+        "{} samples in [{from}, {to}]",
+        window.len()
+    );
+    let n = window.len() as f64;
+    (
+        window.iter().map(|w| w.0).sum::<f64>() / n,
+        window.iter().map(|w| w.1).sum::<f64>() / n,
+    )
+}
+
+#[test]
+fn the_pnd_rate_takes_the_stretch_for_a_compression_and_the_corrected_divergence_does_not() {
+    for laplacian in ["hl", "chl"] {
+        let (pnd_rate, exact) = centre_mean(&run_to(2, laplacian, "0.2", ""), 0.18, 0.2);
+        let divergence = run_to(
+            2,
+            laplacian,
+            "0.2",
+            "hs_divergence = \"corrected-velocity\"",
+        );
+        let summary = read_summary(&divergence);
+        assert!(
+            summary["scheme"]
+                .as_str()
+                .is_some_and(|s| s.contains("HS(div u)")),
+            "{}",
+            summary["scheme"]
+        );
+        let (corrected, exact_again) = centre_mean(&divergence, 0.18, 0.2);
+        assert!(
+            (exact - exact_again).abs() < 1e-6 * exact,
+            "{exact} vs {exact_again}"
+        );
+        let (pnd_error, corrected_error) = (pnd_rate / exact - 1.0, corrected / exact - 1.0);
+        assert!(
+            pnd_error > 0.08,
+            "{laplacian}, PND rate: {pnd_rate} Pa, exact {exact}"
+        );
+        assert!(
+            corrected_error.abs() < 0.04 && corrected_error.abs() < 0.25 * pnd_error,
+            "{laplacian}, corrected divergence: {corrected} Pa, exact {exact} (PND rate {pnd_rate})"
+        );
     }
 }

@@ -262,6 +262,8 @@ fn sigterm_to_one_rank_stops_all_with_a_checkpoint_and_an_interrupted_summary() 
     std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
     assert_eq!(code, Some(5), "stdout {rest:?}\nstderr {stderr}");
     assert!(stderr.contains("interrupted by SIGTERM"), "{stderr}");
+    // a tank can be continued, and is told how
+    assert!(stderr.contains("continue with --restart"), "{stderr}");
     let summary = read_summary(&out);
     assert_eq!(summary["status"], "interrupted");
     assert_eq!(summary["results"]["interrupted_by"], "SIGTERM");

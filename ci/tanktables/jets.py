@@ -156,7 +156,7 @@ KERNEL_AVERAGE_PROBE = ("`kernel-average` probe",
                         [(r'^sampling = "nearest-wall".*$', 'sampling = "kernel-average"')])
 # HS reading div u* from GC's corrected velocity gradient instead of the PND rate (not the
 # paper's; src/operators/divergence.rs): the stagnation flow's strained arrangement is then
-# not taken for a compression, and the PND no longer feeds back on the arrangement.
+# not taken for a compression (and, our reading, the PND no longer steadies the arrangement).
 CORRECTED_DIVERGENCE = ("HS from the corrected div u (`hs_divergence = \"corrected-velocity\"`)",
                         [(r"^hs = true", 'hs = true\nhs_divergence = "corrected-velocity"')])
 NOISE_VARIANTS = [

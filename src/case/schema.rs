@@ -163,8 +163,10 @@ pub struct Scheme {
     pub hs: bool,
     /// How the HS source reads `div u*`: `"pnd-rate"` (the paper's, `-(1/n0) Dn/Dt`, eqs.
     /// 2-3) or `"corrected-velocity"` (not the paper's: the trace of GC's velocity gradient,
-    /// exact for linear fields on any arrangement; src/operators/divergence.rs). Needs
-    /// `hs = true`. Default: `"pnd-rate"`.
+    /// exact for linear fields on any arrangement; src/operators/divergence.rs; its B_i is
+    /// built from every neighbour, dummies and surface walls included, whatever
+    /// `correction_support` and `gradient_skips_surface_walls` say). Needs `hs = true`.
+    /// Default: `"pnd-rate"`.
     pub hs_divergence: HsDivergence,
     /// Error-compensating source terms (ECS). Default: true.
     pub ecs: bool,

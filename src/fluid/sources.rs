@@ -63,3 +63,63 @@ pub fn ppe_source(
     }
     source
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::case::Case;
+    use crate::operators::clouds::LatticeCloud;
+    use crate::particles::DIM;
+    use std::path::Path;
+
+    /// The model of the coarse elliptical drop (d0 = 0.05 m), with `hs_divergence` as given.
+    fn drop_model(hs_divergence: &str) -> FluidModel {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/elliptical-drop-coarse.toml");
+        let text = std::fs::read_to_string(&path).expect("case file");
+        let text = text.replace(
+            "\nhs = true\n",
+            &format!("\nhs = true\nhs_divergence = \"{hs_divergence}\"\n"),
+        );
+        FluidModel::from_case(&Case::from_str(&text, &path).expect("valid case"))
+    }
+
+    #[test]
+    fn the_source_is_rho_over_dt_times_the_divergence_either_way() {
+        let dt = 1e-3;
+        for divergence in ["pnd-rate", "corrected-velocity"] {
+            let model = drop_model(divergence);
+            let cloud = LatticeCloud::square(6, model.d0);
+            let list = cloud.neighbour_list(model.kernel.re);
+            // a uniform expansion u = 0.5 x: div u = DIM / 2, exact for both readings on the
+            // regular lattice but for the PND rate's lattice constant
+            let velocities: Vec<Vector> = cloud.positions.iter().map(|x| 0.5 * x).collect();
+            let centre = cloud.find_node(&[0; DIM]).unwrap();
+            let rate = hs_rate(
+                &model,
+                centre,
+                list.of(centre),
+                &cloud.positions,
+                &velocities,
+            );
+            let n0 = model.lattice.n0;
+            // ECS off by n^k = n0 and (Dn/Dt)^k = 0: the HS term alone
+            let source = ppe_source(&model, dt, rate, n0, 0.0, n0);
+            let divergence_read = -rate / n0;
+            assert!(
+                (source - model.density / dt * divergence_read).abs() < 1e-9 * source.abs(),
+                "{divergence}: {source} vs {}",
+                model.density / dt * divergence_read
+            );
+            if divergence == "corrected-velocity" {
+                assert!(
+                    (divergence_read - 0.5 * DIM as f64).abs() < 1e-12,
+                    "{divergence_read}"
+                );
+            } else {
+                // -(1/n0) Dn/Dt of a uniform expansion on the lattice: the right sign, not
+                // the exact scale (1.53 times it at re = 2.4 d0: README, noise-scale)
+                assert!(divergence_read > 0.5 * DIM as f64, "{divergence_read}");
+            }
+        }
+    }
+}

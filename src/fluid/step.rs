@@ -3,7 +3,8 @@
 //! ```text
 //! rates at k   n^k, (Dn/Dt)^k (ECS), nu lap u^k            neighbours at r^k
 //! explicit     u* = u^k + dt (g_d(t) + nu lap u^k),  r* = r^k + dt u*     (fluid only)
-//! PND, surface n*, (Dn/Dt)* with u*; free surface where n* < beta_fs n0 (and, if set,
+//! PND, surface n*, (Dn/Dt)* with u* (or -n0 div u*: hs_divergence); free surface where
+//!              n* < beta_fs n0 (and, if set,
 //!              the neighbour count < ratio N0)                    neighbours at r*
 //! PPE          <lap p^{k+1}>_i = s_i (HS + ECS), wall particles unknowns, surface p = 0
 //! correct      u^{k+1} = u* - (dt/rho) <grad p^{k+1}>_i (GC),  r^{k+1} = r* + dt (u^{k+1} - u*)
@@ -317,7 +318,8 @@ impl ProjectionStep {
         }
     }
 
-    /// n* (stored in `particles.pnd`), (Dn/Dt)* with u*, and the free-surface flags of the
+    /// n* (stored in `particles.pnd`), (Dn/Dt)* with u* (or its stand-in `-n0 div u*`,
+    /// [`hs_rate`]), and the free-surface flags of the
     /// owned particles; returns the number flagged.
     fn pnd_and_surface(&mut self, particles: &mut Particles) -> usize {
         let model = &self.model;

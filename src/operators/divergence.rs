@@ -60,10 +60,14 @@ mod tests {
         Corrector::new(kernel, &lattice, CorrectionCriteria::default())
     }
 
-    /// u = G x + c with a general (not solenoidal) G: div u = tr G = 0.5.
+    /// A general (not solenoidal, not symmetric) velocity gradient G.
+    fn velocity_gradient() -> Matrix {
+        Matrix::from_fn(|r, c| [[1.25, -0.5], [2.0, -0.75]][r % 2][c % 2])
+    }
+
+    /// u = G x + c: div u = tr G.
     fn linear_velocity(x: &Vector) -> Vector {
-        let g = Matrix::from_fn(|r, c| [[1.25, -0.5], [2.0, -0.75]][r % 2][c % 2]);
-        g * x + Vector::from_fn(|d, _| 0.3 - 0.1 * d as f64)
+        velocity_gradient() * x + Vector::from_fn(|d, _| 0.3 - 0.1 * d as f64)
     }
 
     #[test]
@@ -87,8 +91,9 @@ mod tests {
                 }
                 let div =
                     corrected_divergence(&corrector, i, list.of(i), &cloud.positions, &velocities);
+                let exact = velocity_gradient().trace();
                 assert!(
-                    (div - 0.5).abs() < 1e-10,
+                    (div - exact).abs() < 1e-10,
                     "stretch {stretch}, particle {i}: {div}"
                 );
                 interior += 1;
@@ -121,5 +126,27 @@ mod tests {
         let from_pnd =
             -pnd_rate(centre, nb, &cloud.positions, &velocities, &corrector.kernel) / corrector.n0;
         assert!(from_pnd < -0.1, "{from_pnd}"); // -0.169 A0: 17 % of the strain rate
+    }
+
+    #[test]
+    fn falls_back_to_the_mps_divergence_on_a_single_row() {
+        let d0 = 1.0;
+        let corrector = setup(d0);
+        let mut cloud = LatticeCloud::square(4, d0);
+        cloud.retain_nodes(|k| k[1..].iter().all(|&c| c == 0));
+        let list = cloud.neighbour_list(corrector.kernel.re);
+        let velocities: Vec<Vector> = cloud.positions.iter().map(linear_velocity).collect();
+        let centre = cloud.find_node(&[0; DIM]).unwrap();
+        let nb = list.of(centre);
+        let div = corrected_divergence(&corrector, centre, nb, &cloud.positions, &velocities);
+        // (D/n0) sum_j w (u_j - u_i) . r_ij / r^2 over the row: u_ij . r_ij = G_00 x_j^2
+        let g00 = velocity_gradient()[(0, 0)];
+        let expected: f64 = nb
+            .iter()
+            .map(|&j| corrector.kernel.w(cloud.positions[j as usize].norm()) * g00)
+            .sum::<f64>()
+            * DIM as f64
+            / corrector.n0;
+        assert!((div - expected).abs() < 1e-12, "{div} vs {expected}");
     }
 }

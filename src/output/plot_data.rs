@@ -146,7 +146,8 @@ impl RunSummary {
         // Longest name first: `CHL-NO-EQ25` before `CHL`.
         let mut sorted: Vec<&String> = names.iter().collect();
         sorted.sort_by_key(|n| std::cmp::Reverse(n.len()));
-        // The name starts with the method, `MPS-`, then `HS-` if on, then the Laplacian.
+        // The name starts with the method, `MPS-`, then `HS-` (or `HS(div u)-`) if on, then
+        // the Laplacian.
         let upper = self.scheme.to_uppercase();
         let scheme = format!("-{}-", upper.strip_prefix("MPS-").unwrap_or(&upper));
         sorted

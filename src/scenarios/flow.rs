@@ -203,8 +203,9 @@ pub const START_ON_RANK_ZERO: &str = "CHLMPS_START_ON_RANK_ZERO";
 /// by global id (the 1-vs-N-ranks comparison reads it).
 pub const FINAL_STATE: &str = "CHLMPS_FINAL_STATE";
 
-/// Runs a tank, dam-break or jet case on `comm` (from t = 0 or from `controls.restart`)
-/// and writes `probes.csv` (and a dam break's `front.csv`) into `out_dir` (rank 0);
+/// Runs a tank, dam-break, jet or elliptical-drop case on `comm` (from t = 0, or for a tank
+/// or jet from `controls.restart`) and writes `probes.csv` (and a dam break's `front.csv`, a
+/// drop's `drop.csv`) into `out_dir` (rank 0);
 /// `controls.limits` may stop it after a number of steps.
 #[allow(clippy::too_many_arguments)]
 pub fn run(
