@@ -7,7 +7,7 @@ use super::geometry::{Geometry, InflowPressure, InflowRows, JetGeometry};
 use super::physics::Gravity;
 use super::schema::{
     Case, DisorderDirection, DisorderDistribution, DummyPressure, GradientScheme, HsDivergence,
-    TimeMode, WallSurface,
+    LaplacianNormalisation, TimeMode, WallSurface,
 };
 use crate::operators::LaplacianScheme;
 
@@ -172,6 +172,15 @@ impl Case {
         if let Some(ratio) = scheme.surface_neighbour_ratio {
             text.push_str(&format!(" and neighbours < {ratio} N0"));
         }
+        if scheme.gradient != GradientScheme::Gc {
+            text.push_str(&format!(", gradient {}", serde_name(&scheme.gradient)));
+        }
+        if scheme.laplacian_normalisation != LaplacianNormalisation::None {
+            text.push_str(&format!(
+                ", Laplacian normalised ({})",
+                serde_name(&scheme.laplacian_normalisation)
+            ));
+        }
         if scheme.wall_surface == WallSurface::DryOnly {
             text.push_str(" (walls only where dry)");
         }
@@ -191,6 +200,19 @@ impl Case {
                     ""
                 } else {
                     ", with walls only"
+                }
+            ));
+        }
+        if let Some(shifting) = &scheme.shifting {
+            text.push_str(&format!(
+                ", shifting (A = {}, speed floor {} m/s, at most {} d0 per step{})",
+                shifting.coefficient,
+                shifting.speed_floor,
+                shifting.max_shift_over_d0,
+                if shifting.surface_tangential {
+                    ""
+                } else {
+                    ", also normal to the surface"
                 }
             ));
         }

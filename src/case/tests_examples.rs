@@ -165,4 +165,18 @@ fn summary_names_the_method() {
         text.contains("probes: A pressure at (0.3, 0), B pnd-ratio at (0.3, 0.05)"),
         "{text}"
     );
+    // every stabiliser a case file turns on is named
+    let tank = example("exponential.toml").to_string();
+    for part in [
+        "Laplacian normalised (lattice)",
+        "collisions at 0.8 d0",
+        "shifting (A = 2, speed floor",
+    ] {
+        assert!(tank.contains(part), "{part}: {tank}");
+    }
+    let jet = example("perturbed-jet-coarse.toml").to_string();
+    assert!(
+        !jet.contains("shifting") && !jet.contains("normalised"),
+        "{jet}"
+    );
 }
