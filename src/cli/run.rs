@@ -5,6 +5,7 @@ use super::{Failure, RunArgs};
 use crate::case::{Case, Geometry};
 use crate::checkpoint::{self, signals::StopRequest, CaseIdentity};
 use crate::output::progress::Progress;
+use crate::output::stderr_line;
 use crate::petsc::{Petsc, Solver};
 use crate::scenarios::flow::{self, FlowFailure, RunControls};
 use crate::scenarios::flow_meter::RunLimits;
@@ -33,12 +34,14 @@ pub fn run_command(args: &RunArgs, petsc_cli_options: &[String]) -> i32 {
         Ok(()) => 0,
         Err(failure) if failure.is_collective() => {
             if rank == 0 {
-                eprintln!("error: {failure}");
+                stderr_line(&format!("error: {failure}"));
             }
             failure.exit_code()
         }
         Err(failure) => {
-            eprintln!("error (rank {rank}): {failure}");
+            // every rank that failed says so, at once: one write each, so that the lines
+            // stay whole in mpirun's merged stderr
+            stderr_line(&format!("error (rank {rank}): {failure}"));
             if world.size() > 1 {
                 world.abort(failure.exit_code());
             }

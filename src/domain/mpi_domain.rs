@@ -37,7 +37,6 @@ use mpi::collective::SystemOperation;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
 use serde::Serialize;
-use std::io::Write;
 use std::time::{Duration, Instant};
 
 /// How the particles are laid out before the first step.
@@ -438,16 +437,15 @@ impl Domain for MpiDomain {
                 }
                 if started.elapsed() >= patience {
                     // not eprintln!: a closed stderr must not panic here, with the request
-                    // still pending, before the abort
-                    let _ = writeln!(
-                        std::io::stderr(),
+                    // still pending, before the abort; and one write, so the line stays whole
+                    crate::output::stderr_line(&format!(
                         "error (rank {}): {message}; the other ranks did not reach the end of \
                          this step within {} s (--peer-timeout): they are presumably waiting \
                          for this rank in a collective call it has left; aborting the MPI job \
                          (exit {STRANDED_EXIT_CODE})",
                         self.rank(),
                         patience.as_secs_f64()
-                    );
+                    ));
                     self.failure_comm.abort(STRANDED_EXIT_CODE);
                 }
                 std::thread::sleep(Duration::from_millis(1));

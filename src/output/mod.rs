@@ -7,3 +7,14 @@ mod plot_draw;
 pub mod probes;
 pub mod progress;
 pub mod vtk;
+
+/// Writes `line` and a newline to stderr in one `write` call, so that under `mpirun`, where
+/// every rank's stderr is forwarded to one stream, another rank's output cannot land inside
+/// it (`eprintln!` writes a formatted line piece by piece). A closed stderr is ignored.
+pub fn stderr_line(line: &str) {
+    use std::io::Write;
+    let mut bytes = Vec::with_capacity(line.len() + 1);
+    bytes.extend_from_slice(line.as_bytes());
+    bytes.push(b'\n');
+    let _ = std::io::stderr().lock().write_all(&bytes);
+}
