@@ -123,6 +123,16 @@ pub enum HsDivergence {
     CorrectedVelocity,
 }
 
+impl HsDivergence {
+    /// HS's token in a scheme name (`MPS-HS-CHL-ECS-GC`, `MPS-HS(div u)-CHL-ECS-GC`).
+    pub fn scheme_token(self) -> &'static str {
+        match self {
+            HsDivergence::PndRate => "HS",
+            HsDivergence::CorrectedVelocity => "HS(div u)",
+        }
+    }
+}
+
 /// Which wall particles the free-surface criteria may flag (see [`Scheme::wall_surface`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]

@@ -6,7 +6,7 @@ use super::error::Num;
 use super::geometry::{Geometry, InflowPressure, InflowRows, JetGeometry};
 use super::physics::Gravity;
 use super::schema::{
-    Case, DisorderDirection, DisorderDistribution, DummyPressure, GradientScheme, HsDivergence,
+    Case, DisorderDirection, DisorderDistribution, DummyPressure, GradientScheme,
     LaplacianNormalisation, TimeMode, WallSurface,
 };
 use crate::operators::LaplacianScheme;
@@ -145,10 +145,7 @@ impl Case {
         let scheme = &self.scheme;
         let mut name = vec!["MPS"];
         if scheme.hs {
-            name.push(match scheme.hs_divergence {
-                HsDivergence::PndRate => "HS",
-                HsDivergence::CorrectedVelocity => "HS(div u)",
-            });
+            name.push(scheme.hs_divergence.scheme_token());
         }
         // The standard MPS Laplacian has no token of its own (the paper's MPS-HS-ECS-GC).
         match scheme.laplacian {

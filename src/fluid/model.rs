@@ -123,10 +123,8 @@ impl FluidModel {
     pub fn scheme_name(&self) -> String {
         let mut name = String::from("MPS");
         if self.hs {
-            name.push_str(match self.hs_divergence {
-                HsDivergence::PndRate => "-HS",
-                HsDivergence::CorrectedVelocity => "-HS(div u)",
-            });
+            name.push('-');
+            name.push_str(self.hs_divergence.scheme_token());
         }
         name.push('-');
         name.push_str(&self.laplacian.scheme.name().to_uppercase());

@@ -8,7 +8,8 @@
 //! ```
 //! `(Dn/Dt)*` is eq. 2's PND rate, or with `hs_divergence = "corrected-velocity"` (not the
 //! paper's) `-n0` times the corrected divergence of u* ([`hs_rate`]); ECS keeps the PND rate
-//! `(Dn/Dt)^k` (it compensates the PND's error). Without HS the standard MPS source `s_i = -(rho/dt^2) (n*_i - n0)/n0` is used. The ECS form
+//! `(Dn/Dt)^k` (it compensates the PND's error). Without HS the standard MPS source
+//! `s_i = -(rho/dt^2) (n*_i - n0)/n0` is used. The ECS form
 //! is restored from the literature's description (the paper's text lost eqs. 10-11); it is the
 //! working definition, as method.md says. Sign check: a compressed particle (n > n0, Dn/Dt > 0)
 //! gets a negative source, so `-lap p > 0` and its pressure rises.
