@@ -2,9 +2,11 @@
 pub mod collision;
 pub mod dummies;
 pub mod model;
+pub mod report;
 pub mod shifting;
 pub mod sources;
 pub mod step;
 
 pub use model::FluidModel;
-pub use step::{ProjectionStep, StepFailure, StepReport};
+pub use report::{StepFailure, StepReport};
+pub use step::ProjectionStep;

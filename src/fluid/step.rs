@@ -26,6 +26,7 @@
 use super::collision::apply_collisions;
 use super::dummies::DummyMirrors;
 use super::model::FluidModel;
+use super::report::{StepFailure, StepReport};
 use super::shifting::ShiftReport;
 use super::sources::{hs_rate, ppe_source};
 use crate::case::{CorrectionSupport, DummyPressure, GradientScheme, InflowPressure, WallSurface};
@@ -40,46 +41,6 @@ use crate::petsc::{
 use crate::ppe::{assemble_system, ParticleRoles, RowScratch};
 use crate::timing::PhaseTimes;
 use mpi::topology::SimpleCommunicator;
-use serde::Serialize;
-
-/// Why a step could not be completed.
-#[derive(Debug)]
-pub enum StepFailure {
-    Petsc(petsc::Error),
-    /// A particle position became NaN or infinite.
-    NonFinite(String),
-}
-
-impl From<petsc::Error> for StepFailure {
-    fn from(error: petsc::Error) -> Self {
-        StepFailure::Petsc(error)
-    }
-}
-
-impl std::fmt::Display for StepFailure {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            StepFailure::Petsc(error) => write!(f, "{error}"),
-            StepFailure::NonFinite(what) => f.write_str(what),
-        }
-    }
-}
-
-/// What one step did.
-#[derive(Clone, Debug, Serialize)]
-pub struct StepReport {
-    pub ksp: SolveReport,
-    pub unknowns: usize,
-    pub surface_particles: usize,
-    /// Owned particles whose C_i fell back to the lattice value C0.
-    pub corrective_fallbacks: usize,
-    /// Owned fluid particles whose GC gradient fell back to the MPS gradient.
-    pub gradient_fallbacks: usize,
-    /// Owned fluid particles whose shift was scaled back to the per-step limit.
-    pub shifts_limited: usize,
-    /// Largest shift of the step (m); 0 without shifting.
-    pub max_shift: f64,
-}
 
 /// Per-particle buffers of a step, reused from step to step.
 #[derive(Default)]
