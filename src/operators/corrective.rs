@@ -170,6 +170,18 @@ impl Corrector {
         }
     }
 
+    /// The operator tests' corrector: the Wendland kernel with re = 2.4 d0 on the square
+    /// lattice of spacing `d0`, the default criteria.
+    #[cfg(test)]
+    pub fn for_lattice_tests(d0: f64) -> Self {
+        let kernel = Wendland::new(2.4 * d0);
+        Self::new(
+            kernel,
+            &LatticeConstants::from_lattice(&kernel, d0),
+            CorrectionCriteria::default(),
+        )
+    }
+
     /// `-(1/n0) sum_j (w'/r) r_ij r_ij^T` over the neighbours `j` with `include(j)`.
     pub fn chl_moment(
         &self,

@@ -49,16 +49,8 @@ pub fn corrected_divergence(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::kernel::Wendland;
     use crate::operators::clouds::LatticeCloud;
-    use crate::operators::corrective::CorrectionCriteria;
-    use crate::operators::pnd::{pnd_rate, LatticeConstants};
-
-    fn setup(d0: f64) -> Corrector {
-        let kernel = Wendland::new(2.4 * d0);
-        let lattice = LatticeConstants::from_lattice(&kernel, d0);
-        Corrector::new(kernel, &lattice, CorrectionCriteria::default())
-    }
+    use crate::operators::pnd::pnd_rate;
 
     /// A general (not solenoidal, not symmetric) velocity gradient G.
     fn velocity_gradient() -> Matrix {
@@ -73,7 +65,7 @@ mod tests {
     #[test]
     fn exact_for_linear_velocity_on_stretched_and_perturbed_clouds() {
         let d0 = 0.02;
-        let corrector = setup(d0);
+        let corrector = Corrector::for_lattice_tests(d0);
         for (stretch, seed) in [(1.0, 1u64), (1.35, 2), (1.6, 3)] {
             let mut cloud = LatticeCloud::square(9, d0);
             cloud.perturb(0.15 * d0, seed);
@@ -106,7 +98,7 @@ mod tests {
     fn the_pnd_rate_reads_a_stretched_lattice_as_compressed_and_this_does_not() {
         // the elliptical drop's field u = (x, -y) on a lattice stretched by 1.35 along x
         let d0 = 0.05;
-        let corrector = setup(d0);
+        let corrector = Corrector::for_lattice_tests(d0);
         let mut cloud = LatticeCloud::square(7, d0);
         for x in cloud.positions.iter_mut() {
             x[0] *= 1.35;
@@ -131,7 +123,7 @@ mod tests {
     #[test]
     fn falls_back_to_the_mps_divergence_on_a_single_row() {
         let d0 = 1.0;
-        let corrector = setup(d0);
+        let corrector = Corrector::for_lattice_tests(d0);
         let mut cloud = LatticeCloud::square(4, d0);
         cloud.retain_nodes(|k| k[1..].iter().all(|&c| c == 0));
         let list = cloud.neighbour_list(corrector.kernel.re);

@@ -144,14 +144,6 @@ pub fn gc_gradient(
 mod tests {
     use super::*;
     use crate::operators::clouds::LatticeCloud;
-    use crate::operators::corrective::CorrectionCriteria;
-    use crate::operators::pnd::LatticeConstants;
-
-    fn setup(d0: f64) -> Corrector {
-        let kernel = Wendland::new(2.4 * d0);
-        let lattice = LatticeConstants::from_lattice(&kernel, d0);
-        Corrector::new(kernel, &lattice, CorrectionCriteria::default())
-    }
 
     fn linear_field(x: &Vector) -> f64 {
         -2.0 + Vector::from_fn(|d, _| 1.5 - 2.5 * d as f64).dot(x)
@@ -164,7 +156,7 @@ mod tests {
     #[test]
     fn gc_is_exact_for_linear_fields_on_perturbed_clouds() {
         let d0 = 0.02;
-        let corrector = setup(d0);
+        let corrector = Corrector::for_lattice_tests(d0);
         for seed in [1u64, 2, 3] {
             let mut cloud = LatticeCloud::square(9, d0);
             cloud.perturb(0.2 * d0, seed);
@@ -202,7 +194,7 @@ mod tests {
     #[test]
     fn gc_equals_mps_on_the_full_lattice_and_is_exact_at_a_free_surface() {
         let d0 = 0.1;
-        let corrector = setup(d0);
+        let corrector = Corrector::for_lattice_tests(d0);
         let mut cloud = LatticeCloud::square(5, d0);
         let full_list = cloud.neighbour_list(corrector.kernel.re);
         let values: Vec<f64> = cloud.positions.iter().map(linear_field).collect();
@@ -255,7 +247,7 @@ mod tests {
     #[test]
     fn falls_back_to_mps_when_neighbours_are_collinear() {
         let d0 = 1.0;
-        let corrector = setup(d0);
+        let corrector = Corrector::for_lattice_tests(d0);
         let cloud = LatticeCloud::square(4, d0);
         let list = cloud.neighbour_list(corrector.kernel.re);
         let values: Vec<f64> = cloud.positions.iter().map(linear_field).collect();
