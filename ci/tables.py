@@ -127,6 +127,7 @@ TABLES = {
     "scheme-study": tank_tables.scheme_study,
     "stabilisers": tank_tables.stabilisers,
     "wall-model": tank_tables.wall_model,
+    "correction-support": tank_tables.correction_support,
     "jets": jet_tables.jets,
     "jets-fine": jet_tables.jets_fine,
     "jets-noise": jet_tables.jets_noise,

@@ -132,24 +132,17 @@ NO_NEIGHBOUR_CRITERION = ("the paper's free-surface criterion alone (no neighbou
                           [runs.NO_NEIGHBOUR_CRITERION])
 
 
-def _correction_support(value):
-    """The line edit that sets `correction_support = "VALUE"` (a line added before
-    `laplacian_normalisation`; the jet cases leave it at its default, `with-dummies`)."""
-    return (r"^laplacian_normalisation = ",
-            f'correction_support = "{value}"\nlaplacian_normalisation = ')
-
-
 # CHL's C_i from the Laplacian's own (truncated) support, without the dummy particles: the wall
 # rows, the probe D's among them, corrected for their missing half as in the configuration that
 # reproduces Table 2 (method.md). Read by CHL only: HL's runs are the same as shipped.
 TRUNCATED_CORRECTION = ("CHL's C_i from the truncated support "
                         "(`correction_support = \"truncated\"`)",
-                        [_correction_support("truncated")])
+                        [runs.correction_support_edit("truncated")])
 # C_i at the lattice value C0 wherever the support is partial (the thin sheet and the jet's
 # edges get no oversized correction).
 PARTIAL_LATTICE_CORRECTION = ("CHL's C_i at the lattice value where the support is partial "
                               "(`correction_support = \"lattice-where-partial\"`)",
-                              [_correction_support("lattice-where-partial")])
+                              [runs.correction_support_edit("lattice-where-partial")])
 # The probe D read as the kernel-weighted mean over the fluid and wall particles within re of it
 # instead of its nearest wall particle's pressure (the paper does not say how it reads D).
 KERNEL_AVERAGE_PROBE = ("`kernel-average` probe",

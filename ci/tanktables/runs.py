@@ -72,6 +72,18 @@ def set_normalisation(text, value):
                 f'laplacian_normalisation = "{value}"', "`laplacian_normalisation = ...`")
 
 
+def correction_support_edit(value):
+    """The line edit (pattern, replacement) that sets `correction_support = "VALUE"`: a line
+    added before `laplacian_normalisation` (the case files leave it at its default,
+    `with-dummies`)."""
+    return (r"^laplacian_normalisation = ",
+            f'correction_support = "{value}"\nlaplacian_normalisation = ')
+
+
+def set_correction_support(text, value):
+    return _one(text, *correction_support_edit(value), "`laplacian_normalisation = ...`")
+
+
 # The second free-surface criterion (the neighbour count) off, as a line edit (pattern,
 # replacement) for the tables that take lists of them
 NO_NEIGHBOUR_CRITERION = (r"^surface_neighbour_ratio = .*\n", "")

@@ -47,13 +47,17 @@ def variant(case_path, laplacian, d0_mm=None, off=()):
     return text
 
 
-def outcome(case_path, laplacian, d0_mm=10, off=(), dummies_at_wall_pressure=False):
+def outcome(case_path, laplacian, d0_mm=10, off=(), dummies_at_wall_pressure=False,
+            correction_support=None):
     stem = case_path.rsplit("/", 1)[-1].removesuffix(".toml")
     label = "-".join([stem, laplacian, f"d{d0_mm:g}mm", *(f"no-{n.split()[0]}" for n in off)])
     text = variant(case_path, laplacian, d0_mm, off)
     if dummies_at_wall_pressure:
         text = runs.set_dummies_at_wall_pressure(text)
         label += "-dummies-at-wall-pressure"
+    if correction_support is not None:
+        text = runs.set_correction_support(text, correction_support)
+        label += f"-support-{correction_support}"
     return runs.run(text, label)
 
 
@@ -187,7 +191,7 @@ def stabilisers():
             for scheme in ("hl", "chl"):
                 result = outcome(case_path, scheme, 10, off)
                 results.append(result)
-                lines.append(row([test, name, scheme.upper(), *figure_cells(result, columns)]))
+                lines.append(row([test, name, scheme.upper(), *figure_cells(result, WALL_STUDY_COLUMNS)]))
     lines += blow_up_notes(results)
     lines += ["", f"`{IRREGULAR}` and `{REGULAR}`, d0 = 10 mm, 0.4 s. The stabilisers (not in the "
               "paper's text): the neighbour criterion `surface_neighbour_ratio = 0.85` (free "
@@ -200,29 +204,64 @@ def stabilisers():
     return "\n".join(lines) + "\n"
 
 
+# The cases of the wall studies (the wall model, where C_i is built): §4.2 irregular at 10 and
+# 5 mm, §4.1 regular at 10 mm, with their figures
+WALL_STUDY_CASES = ((IRREGULAR, "§4.2, irregular", 10), (IRREGULAR, "§4.2, irregular", 5),
+                    (REGULAR, "§4.1, regular", 10))
+WALL_STUDY_COLUMNS = ["rmse", "rmse_after", *PND_COLUMNS, "max_speed"]
+
+
+def wall_study_header(variant_columns):
+    """The header of a wall study's table, its variant's columns (`A | B`) after the case's."""
+    return [f"| test, start | d0 (mm) | {variant_columns} | RMSE at A, whole run (Pa) "
+            f"| after t = 0.01 s (Pa) | {PND_HEADER} | max speed (m/s) |",
+            "|---|---:|---|---|---:|---:|---:|---:|---:|---:|"]
+
+
 def wall_model():
     """The dummies without pressure (the case files) against dummies at the pressure of their
     nearest wall particle: §4.2 irregular at 10 and 5 mm, §4.1 regular at 10 mm, HL and CHL."""
-    columns = ["rmse", "rmse_after", *PND_COLUMNS, "max_speed"]
-    lines = [
-        "| test, start | d0 (mm) | dummy particles | scheme | RMSE at A, whole run (Pa) "
-        f"| after t = 0.01 s (Pa) | {PND_HEADER} | max speed (m/s) |",
-        "|---|---:|---|---|---:|---:|---:|---:|---:|---:|",
-    ]
+    lines = wall_study_header("dummy particles | scheme")
     results = []
-    for case_path, test, d0 in ((IRREGULAR, "§4.2, irregular", 10), (IRREGULAR, "§4.2, irregular", 5),
-                                (REGULAR, "§4.1, regular", 10)):
+    for case_path, test, d0 in WALL_STUDY_CASES:
         for at_wall, name in ((False, "PND and C_i only (the case file)"),
                               (True, "at the nearest wall particle's pressure")):
             for scheme in ("hl", "chl"):
                 result = outcome(case_path, scheme, d0, dummies_at_wall_pressure=at_wall)
                 results.append(result)
                 lines.append(row([test, f"{d0:g}", name, scheme.upper(),
-                                  *figure_cells(result, columns)]))
+                                  *figure_cells(result, WALL_STUDY_COLUMNS)]))
     lines += blow_up_notes(results)
     lines += ["", f"`{IRREGULAR}` and `{REGULAR}` with their stabilisers, 0.4 s; the dummy "
               "particles (the two outer wall layers) as the case files have them (in the PND and "
               "C_i only) or with `dummy_pressure = \"nearest-wall\"` (the pressure of the nearest "
               "wall particle plus rho g_d . (r_d - r_w), in the Laplacian and the gradient; "
               "src/fluid/dummies.rs). " + settings_note()]
+    return "\n".join(lines) + "\n"
+
+
+def correction_support():
+    """CHL's C_i built with the dummy particles (the case files) or from the Laplacian's own
+    truncated support (the configuration that reproduces Table 2), at the case files' lattice
+    normalisation and at the paper's operator scale: §4.2 irregular at 10 and 5 mm, §4.1
+    regular at 10 mm; HL (which does not read C_i) beside them at each scale."""
+    lines = wall_study_header("operator scale | scheme, C_i")
+    results = []
+    for case_path, test, d0 in WALL_STUDY_CASES:
+        for off, scale in (((), "lattice (the case file)"),
+                           (("lattice normalisation",), "the paper's")):
+            for scheme, support, name in (("hl", None, "HL (no C_i)"),
+                                          ("chl", None, "CHL, with the dummies (the case file)"),
+                                          ("chl", "truncated", "CHL, truncated support")):
+                result = outcome(case_path, scheme, d0, off, correction_support=support)
+                results.append(result)
+                lines.append(row([test, f"{d0:g}", scale, name, *figure_cells(result, WALL_STUDY_COLUMNS)]))
+    lines += blow_up_notes(results)
+    lines += ["", f"`{IRREGULAR}` and `{REGULAR}` with their stabilisers, 0.4 s; CHL's C_i built "
+              "over the fluid, wall and dummy particles within re (`correction_support = "
+              "\"with-dummies\"`, the case files) or over the Laplacian's own neighbours, without "
+              "the dummies (`\"truncated\"`: a wall particle's C_i corrects for its missing "
+              "half, as in the configuration that reproduces Table 2), at the case files' "
+              "`laplacian_normalisation = \"lattice\"` or the paper's scale (`\"none\"`). "
+              + settings_note()]
     return "\n".join(lines) + "\n"
