@@ -32,7 +32,7 @@ use std::sync::OnceLock;
 /// The first bytes of a checkpoint file.
 const MAGIC: &[u8; 8] = b"CHLMPSCK";
 /// The layout version of the file (bump it when [`FlowState`] changes).
-pub const FORMAT_VERSION: u64 = 1;
+pub const FORMAT_VERSION: u64 = 2;
 /// The checkpoint's file name in the output directory.
 pub const FILE_NAME: &str = "checkpoint.bin";
 

@@ -26,6 +26,7 @@ pub struct FlowState {
     pub max_speed: f64,
     pub corrective_fallbacks: usize,
     pub gradient_fallbacks: usize,
+    pub divergence_fallbacks: usize,
     pub shifts_limited: usize,
     pub max_shift: f64,
     /// The KSP iterations of every solve so far.
@@ -57,6 +58,7 @@ impl FlowState {
         for n in [
             self.corrective_fallbacks,
             self.gradient_fallbacks,
+            self.divergence_fallbacks,
             self.shifts_limited,
         ] {
             e.usize(n);
@@ -116,8 +118,8 @@ impl FlowState {
         let step = d.usize()?;
         let (t, next_probe_time, next_snapshot_time, next_dump_time, max_speed, max_shift) =
             (d.f64()?, d.f64()?, d.f64()?, d.f64()?, d.f64()?, d.f64()?);
-        let (corrective_fallbacks, gradient_fallbacks, shifts_limited) =
-            (d.usize()?, d.usize()?, d.usize()?);
+        let (corrective_fallbacks, gradient_fallbacks, divergence_fallbacks, shifts_limited) =
+            (d.usize()?, d.usize()?, d.usize()?, d.usize()?);
         let iterations = d.i32s()?;
         let mut probes = ProbeState {
             times: d.f64s()?,
@@ -187,6 +189,7 @@ impl FlowState {
             max_speed,
             corrective_fallbacks,
             gradient_fallbacks,
+            divergence_fallbacks,
             shifts_limited,
             max_shift,
             iterations,
@@ -219,6 +222,7 @@ mod tests {
         let state = FlowState {
             step: 7,
             t: 0.0123,
+            divergence_fallbacks: 5,
             iterations: vec![3, 4],
             probes: ProbeState {
                 times: vec![0.001],

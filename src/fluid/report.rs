@@ -37,6 +37,10 @@ pub struct StepReport {
     pub corrective_fallbacks: usize,
     /// Owned fluid particles whose GC gradient fell back to the MPS gradient.
     pub gradient_fallbacks: usize,
+    /// Owned unknowns (fluid, wall, inflow off the surface) whose corrected divergence
+    /// (`hs_divergence = "corrected-velocity"`) fell back to the MPS divergence in the HS
+    /// source; 0 with the PND rate.
+    pub divergence_fallbacks: usize,
     /// Owned fluid particles whose shift was scaled back to the per-step limit.
     pub shifts_limited: usize,
     /// Largest shift of the step (m); 0 without shifting.

@@ -23,19 +23,27 @@ use crate::particles::Vector;
 /// `(Dn/Dt)*_i` as HS reads it (`hs_divergence`): the PND rate of eq. 2 (the paper's), or
 /// `-n0 (div u*)_i` from the corrected velocity divergence (src/operators/divergence.rs), so
 /// that `s_i = (rho/dt) div u*` either way. Over every neighbour (fluid, inflow, and the
-/// walls and dummies at rest), as eq. 2.
+/// walls and dummies at rest), as eq. 2. With the second, also whether B_i was rejected
+/// there and the MPS divergence used (to be counted); never with the PND rate.
 pub fn hs_rate(
     model: &FluidModel,
     i: usize,
     neighbours: &[u32],
     positions: &[Vector],
     velocities: &[Vector],
-) -> f64 {
+) -> (f64, bool) {
     match model.hs_divergence {
-        HsDivergence::PndRate => pnd_rate(i, neighbours, positions, velocities, &model.kernel),
+        HsDivergence::PndRate => (
+            pnd_rate(i, neighbours, positions, velocities, &model.kernel),
+            false,
+        ),
         HsDivergence::CorrectedVelocity => {
-            -model.lattice.n0
-                * corrected_divergence(&model.corrector, i, neighbours, positions, velocities)
+            let divergence =
+                corrected_divergence(&model.corrector, i, neighbours, positions, velocities);
+            (
+                -model.lattice.n0 * divergence.value,
+                divergence.fallback.is_some(),
+            )
         }
     }
 }
@@ -95,13 +103,14 @@ mod tests {
             // regular lattice but for the PND rate's lattice constant
             let velocities: Vec<Vector> = cloud.positions.iter().map(|x| 0.5 * x).collect();
             let centre = cloud.find_node(&[0; DIM]).unwrap();
-            let rate = hs_rate(
+            let (rate, fell_back) = hs_rate(
                 &model,
                 centre,
                 list.of(centre),
                 &cloud.positions,
                 &velocities,
             );
+            assert!(!fell_back, "{divergence}: B_i rejected on the lattice");
             let n0 = model.lattice.n0;
             // ECS off by n^k = n0 and (Dn/Dt)^k = 0: the HS term alone
             let source = ppe_source(&model, dt, rate, n0, 0.0, n0);

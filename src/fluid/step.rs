@@ -156,7 +156,8 @@ impl ProjectionStep {
             domain.refresh_halo_motion(particles)
         });
         self.find_neighbours(particles, phases)?;
-        let surface_particles = phases.time("pnd_and_surface", || self.pnd_and_surface(particles));
+        let (surface_particles, divergence_fallbacks) =
+            phases.time("pnd_and_surface", || self.pnd_and_surface(particles));
         let (ksp, unknowns, corrective_fallbacks) =
             self.solve_pressure(comm, particles, domain, time, dt, phases)?;
         let gradient_fallbacks = phases.time("gradient_and_update", || self.correct(particles, dt));
@@ -200,6 +201,7 @@ impl ProjectionStep {
             surface_particles: domain.sum(surface_particles as f64) as usize,
             corrective_fallbacks: domain.sum(corrective_fallbacks as f64) as usize,
             gradient_fallbacks: domain.sum(gradient_fallbacks as f64) as usize,
+            divergence_fallbacks: domain.sum(divergence_fallbacks as f64) as usize,
             shifts_limited: domain.sum(shift_report.limited as f64) as usize,
             max_shift: domain.max(shift_report.max_shift),
         })
@@ -280,9 +282,10 @@ impl ProjectionStep {
     }
 
     /// n* (stored in `particles.pnd`), (Dn/Dt)* with u* (or its stand-in `-n0 div u*`,
-    /// [`hs_rate`]), and the free-surface flags of the
-    /// owned particles; returns the number flagged.
-    fn pnd_and_surface(&mut self, particles: &mut Particles) -> usize {
+    /// [`hs_rate`]), and the free-surface flags of the owned particles; returns the number
+    /// flagged and the number of unknowns whose corrected divergence fell back to the MPS
+    /// form.
+    fn pnd_and_surface(&mut self, particles: &mut Particles) -> (usize, usize) {
         let model = &self.model;
         let buffers = &mut self.buffers;
         let n_owned = particles.n_owned;
@@ -291,12 +294,13 @@ impl ProjectionStep {
         buffers.rate_star.resize(n_owned, 0.0);
         buffers.surface.clear();
         buffers.surface.resize(particles.len(), false);
-        let mut flagged = 0;
+        let (mut flagged, mut divergence_fallbacks) = (0, 0);
         for i in 0..n_owned {
             let nb = buffers.neighbours.of(i);
             let pnd = particle_number_density(i, nb, &particles.position, &model.kernel);
             particles.pnd[i] = pnd;
-            buffers.rate_star[i] = hs_rate(model, i, nb, &particles.position, &particles.velocity);
+            let (rate, fell_back) = hs_rate(model, i, nb, &particles.position, &particles.velocity);
+            buffers.rate_star[i] = rate;
             let low_pnd = pnd < model.surface_pnd_ratio * n0;
             let few_neighbours = model
                 .surface_neighbour_ratio
@@ -319,8 +323,10 @@ impl ProjectionStep {
                 held_at_zero || (in_laplacian(kind) && may_be_surface && low_pnd && few_neighbours);
             buffers.surface[i] = surface;
             flagged += usize::from(surface);
+            // counted where the source is read: the rows of the PPE's unknowns
+            divergence_fallbacks += usize::from(fell_back && in_laplacian(kind) && !surface);
         }
-        flagged
+        (flagged, divergence_fallbacks)
     }
 
     /// Assembles and solves the PPE; writes p into `particles.pressure` (0 on the surface and

@@ -14,8 +14,16 @@
 //! Where B_i cannot be inverted the MPS divergence `(D/n0) sum_j (u_j - u_i) . r_ij w / r^2`
 //! is used (the GC gradient's fallback).
 
-use crate::operators::corrective::Corrector;
+use crate::operators::corrective::{CorrectionFailure, Corrector};
 use crate::particles::{Matrix, Vector, DIM};
+
+/// A divergence and whether GC's B_i corrected it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Divergence {
+    pub value: f64,
+    /// `None` when corrected by B_i; the reason when the MPS form was used.
+    pub fallback: Option<CorrectionFailure>,
+}
 
 /// `(div u)_i` over `neighbours`, as the module says: the corrected form, or the MPS form
 /// where B_i is rejected by the corrector's criteria.
@@ -25,7 +33,7 @@ pub fn corrected_divergence(
     neighbours: &[u32],
     positions: &[Vector],
     velocities: &[Vector],
-) -> f64 {
+) -> Divergence {
     let (xi, ui) = (positions[i], velocities[i]);
     // sum_j w/r^2 (u_j - u_i) r_ij^T (the uncorrected velocity gradient, times n0) and the
     // moment sum_j w/r^2 r_ij r_ij^T
@@ -41,8 +49,14 @@ pub fn corrected_divergence(
     }
     let n0 = corrector.n0;
     match corrector.invert_gc(&(moment / n0)) {
-        Ok(b_i) => (gradient * b_i).trace() / n0,
-        Err(_) => gradient.trace() * DIM as f64 / n0,
+        Ok(b_i) => Divergence {
+            value: (gradient * b_i).trace() / n0,
+            fallback: None,
+        },
+        Err(reason) => Divergence {
+            value: gradient.trace() * DIM as f64 / n0,
+            fallback: Some(reason),
+        },
     }
 }
 
@@ -83,7 +97,8 @@ mod tests {
                 }
                 let div =
                     corrected_divergence(&corrector, i, list.of(i), &cloud.positions, &velocities);
-                let exact = velocity_gradient().trace();
+                assert_eq!(div.fallback, None);
+                let (div, exact) = (div.value, velocity_gradient().trace());
                 assert!(
                     (div - exact).abs() < 1e-10,
                     "stretch {stretch}, particle {i}: {div}"
@@ -112,7 +127,7 @@ mod tests {
             .collect();
         let centre = cloud.find_node(&[0; DIM]).unwrap();
         let nb = list.of(centre);
-        let div = corrected_divergence(&corrector, centre, nb, &cloud.positions, &velocities);
+        let div = corrected_divergence(&corrector, centre, nb, &cloud.positions, &velocities).value;
         assert!(div.abs() < 1e-12, "{div}");
         // -(1/n0) Dn/Dt: the HS source's reading of the same field, a compression (< 0)
         let from_pnd =
@@ -131,6 +146,8 @@ mod tests {
         let centre = cloud.find_node(&[0; DIM]).unwrap();
         let nb = list.of(centre);
         let div = corrected_divergence(&corrector, centre, nb, &cloud.positions, &velocities);
+        assert_eq!(div.fallback, Some(CorrectionFailure::Singular));
+        let div = div.value;
         // (D/n0) sum_j w (u_j - u_i) . r_ij / r^2 over the row: u_ij . r_ij = G_00 x_j^2
         let g00 = velocity_gradient()[(0, 0)];
         let expected: f64 = nb

@@ -72,6 +72,9 @@ pub struct FlowResult {
     pub probes: Vec<ProbeStatistics>,
     pub corrective_fallbacks: usize,
     pub gradient_fallbacks: usize,
+    /// PPE rows (particle-steps) whose HS source read the MPS divergence where the corrected
+    /// one was asked for (`hs_divergence = "corrected-velocity"`); 0 with the PND rate.
+    pub divergence_fallbacks: usize,
     /// Particle shifting: particle-steps whose shift hit the per-step limit, and the largest
     /// shift of the run over d0 (both 0 without `[scheme.shifting]`).
     pub shifts_limited: usize,
@@ -345,6 +348,7 @@ pub fn run(
                 iterations.push(report.ksp.iterations);
                 state.corrective_fallbacks += report.corrective_fallbacks;
                 state.gradient_fallbacks += report.gradient_fallbacks;
+                state.divergence_fallbacks += report.divergence_fallbacks;
                 state.shifts_limited += report.shifts_limited;
                 state.max_shift = state.max_shift.max(report.max_shift);
                 progress.step(
@@ -556,6 +560,7 @@ pub fn run(
         probes,
         corrective_fallbacks: state.corrective_fallbacks,
         gradient_fallbacks: state.gradient_fallbacks,
+        divergence_fallbacks: state.divergence_fallbacks,
         shifts_limited: state.shifts_limited,
         max_shift_over_d0: state.max_shift / d0,
         all_inside: !domain.any(escaped(case, open.as_ref(), &particles, d0).is_some()),
