@@ -86,6 +86,8 @@ pub enum GradientScheme {
     Mps,
     /// Koshizuka & Oka's stabilised MPS gradient with `p_j - p_min` (repulsive pairs).
     MpsPmin,
+    /// GC with `p_j - p_min` (not the paper's): exact on the lattice, repulsive off it.
+    GcPmin,
 }
 
 /// A uniform scale on the PPE Laplacian (see [`Scheme::laplacian_normalisation`]).

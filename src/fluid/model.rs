@@ -133,6 +133,7 @@ impl FluidModel {
         }
         name.push_str(match self.gradient {
             GradientScheme::Gc => "-GC",
+            GradientScheme::GcPmin => "-GC(p_min)",
             GradientScheme::Mps | GradientScheme::MpsPmin => "",
         });
         name

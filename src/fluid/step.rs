@@ -32,7 +32,7 @@ use super::sources::{hs_rate, ppe_source};
 use crate::case::{CorrectionSupport, DummyPressure, GradientScheme, InflowPressure, WallSurface};
 use crate::domain::Domain;
 use crate::neighbours::{NeighbourList, VerletNeighbours};
-use crate::operators::gradient::{gc_gradient, mps_gradient, MpsReference};
+use crate::operators::gradient::{gc_gradient, mps_gradient, PressureReference};
 use crate::operators::pnd::{particle_number_density, pnd_rate};
 use crate::particles::{Matrix, ParticleKind, Particles, Vector};
 use crate::petsc::{
@@ -542,7 +542,7 @@ impl ProjectionStep {
         for i in moving {
             let nb = buffers.neighbours.of(i);
             let gradient = match model.gradient {
-                GradientScheme::Gc => {
+                GradientScheme::Gc | GradientScheme::GcPmin => {
                     let g = gc_gradient(
                         &model.corrector,
                         i,
@@ -550,6 +550,11 @@ impl ProjectionStep {
                         &particles.position,
                         &particles.pressure,
                         include,
+                        if model.gradient == GradientScheme::Gc {
+                            PressureReference::Own
+                        } else {
+                            PressureReference::Minimum
+                        },
                     );
                     fallbacks += usize::from(g.fallback.is_some());
                     g.value
@@ -563,9 +568,9 @@ impl ProjectionStep {
                     &particles.pressure,
                     include,
                     if model.gradient == GradientScheme::Mps {
-                        MpsReference::Own
+                        PressureReference::Own
                     } else {
-                        MpsReference::Minimum
+                        PressureReference::Minimum
                     },
                 ),
             };

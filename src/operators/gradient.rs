@@ -9,8 +9,10 @@
 //! [`crate::operators::corrective`] for the criteria) the GC gradient falls back to the MPS one
 //! and says so, so the caller can count fallbacks. On a full lattice `B_i = D I`, so both agree.
 //!
-//! Choices: the MPS form subtracts `p_i` ([`MpsReference::Own`]) or, for Koshizuka & Oka's
-//! stabilised form, `p_min` ([`MpsReference::Minimum`]). The neighbour filter `include(j)` lets the caller leave out, e.g.,
+//! Choices: each form subtracts `p_i` ([`PressureReference::Own`]) or, as Koshizuka & Oka's
+//! stabilised MPS form, `p_min` ([`PressureReference::Minimum`]; with GC, not the paper's:
+//! `(1/n0) B_i sum_j (p_j - p_min)/r^2 r_ij w_ij`, the GC gradient plus `(p_i - p_min)/n0
+//! B_i sum_j w_ij r_ij / r^2`, a push away from where neighbours crowd, zero on the lattice). The neighbour filter `include(j)` lets the caller leave out, e.g.,
 //! surface-flagged wall particles, which method.md found to cause a corner blow-up; B_i is built
 //! from the same filtered neighbours as the sum it corrects.
 
@@ -26,7 +28,7 @@ pub struct Gradient {
     pub fallback: Option<CorrectionFailure>,
 }
 
-/// `sum_j (p_j - p_i) w r_ij / r^2` and `sum_j w r_ij r_ij^T / r^2` (both without 1/n0).
+/// `sum_j (p_j - p_ref) w r_ij / r^2` and `sum_j w r_ij r_ij^T / r^2` (both without 1/n0).
 #[inline]
 fn weighted_sums(
     kernel: &Wendland,
@@ -35,9 +37,10 @@ fn weighted_sums(
     positions: &[Vector],
     values: &[f64],
     include: impl Fn(usize) -> bool,
+    reference: PressureReference,
 ) -> (Vector, Matrix) {
     let xi = positions[i];
-    let pi = values[i];
+    let pi = reference.value(i, neighbours, values, &include);
     let mut sum = Vector::zeros();
     let mut moment = Matrix::zeros();
     for &j in neighbours {
@@ -54,9 +57,9 @@ fn weighted_sums(
     (sum, moment)
 }
 
-/// The pressure an MPS gradient subtracts from each neighbour's.
+/// The pressure a gradient subtracts from each neighbour's.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum MpsReference {
+pub enum PressureReference {
     /// `p_i`: the plain form `(D/n0) sum_j (p_j - p_i)/r^2 r_ij w_ij`.
     Own,
     /// `p_min`, the smallest pressure among particle i and its included neighbours: Koshizuka
@@ -64,6 +67,27 @@ pub enum MpsReference {
     /// particles from clumping (the tensile-type instability of the `p_j - p_i` forms); it is
     /// not exact for linear p.
     Minimum,
+}
+
+impl PressureReference {
+    /// `p_i`, or the smallest of `p_i` and the included neighbours' pressures.
+    fn value(
+        self,
+        i: usize,
+        neighbours: &[u32],
+        values: &[f64],
+        include: &impl Fn(usize) -> bool,
+    ) -> f64 {
+        match self {
+            PressureReference::Own => values[i],
+            PressureReference::Minimum => neighbours
+                .iter()
+                .map(|&j| j as usize)
+                .filter(|&j| include(j))
+                .map(|j| values[j])
+                .fold(values[i], f64::min),
+        }
+    }
 }
 
 /// MPS gradient `(D/n0) sum_j (p_j - p_ref)/r^2 r_ij w_ij`, `p_ref` by `reference`.
@@ -76,18 +100,10 @@ pub fn mps_gradient(
     positions: &[Vector],
     values: &[f64],
     include: impl Fn(usize) -> bool,
-    reference: MpsReference,
+    reference: PressureReference,
 ) -> Vector {
     let xi = positions[i];
-    let p_ref = match reference {
-        MpsReference::Own => values[i],
-        MpsReference::Minimum => neighbours
-            .iter()
-            .map(|&j| j as usize)
-            .filter(|&j| include(j))
-            .map(|j| values[j])
-            .fold(values[i], f64::min),
-    };
+    let p_ref = reference.value(i, neighbours, values, &include);
     let mut sum = Vector::zeros();
     for &j in neighbours {
         let j = j as usize;
@@ -112,12 +128,21 @@ pub fn corrected_gradient(
     values: &[f64],
     include: impl Fn(usize) -> bool,
 ) -> Vector {
-    let (sum, _) = weighted_sums(kernel, i, neighbours, positions, values, include);
+    let (sum, _) = weighted_sums(
+        kernel,
+        i,
+        neighbours,
+        positions,
+        values,
+        include,
+        PressureReference::Own,
+    );
     corrective * sum / n0
 }
 
 /// GC gradient (eqs. 12-13) with B_i built in the same pass from the included neighbours, or
-/// the MPS gradient when B_i is rejected by the corrector's criteria.
+/// the MPS gradient when B_i is rejected by the corrector's criteria; `p_j - p_i` (the paper's)
+/// or `p_j - p_min` by `reference`.
 pub fn gc_gradient(
     corrector: &Corrector,
     i: usize,
@@ -125,9 +150,11 @@ pub fn gc_gradient(
     positions: &[Vector],
     values: &[f64],
     include: impl Fn(usize) -> bool,
+    reference: PressureReference,
 ) -> Gradient {
     let n0 = corrector.n0;
-    let (sum, moment) = weighted_sums(&corrector.kernel, i, neighbours, positions, values, include);
+    let kernel = &corrector.kernel;
+    let (sum, moment) = weighted_sums(kernel, i, neighbours, positions, values, include, reference);
     match corrector.invert_gc(&(moment / n0)) {
         Ok(b_i) => Gradient {
             value: b_i * sum / n0,
@@ -167,9 +194,15 @@ mod tests {
                 if k.iter().any(|&c| c.abs() > 5) {
                     continue;
                 }
-                let g = gc_gradient(&corrector, i, list.of(i), &cloud.positions, &values, |_| {
-                    true
-                });
+                let g = gc_gradient(
+                    &corrector,
+                    i,
+                    list.of(i),
+                    &cloud.positions,
+                    &values,
+                    |_| true,
+                    PressureReference::Own,
+                );
                 assert_eq!(g.fallback, None);
                 let error = (g.value - slope()).norm() / slope().norm();
                 assert!(error < 1e-10, "seed {seed}, particle {i}: {error:e}");
@@ -182,7 +215,7 @@ mod tests {
                     &cloud.positions,
                     &values,
                     |_| true,
-                    MpsReference::Own,
+                    PressureReference::Own,
                 );
                 assert!((plain - slope()).norm() / slope().norm() > 1e-4);
                 interior += 1;
@@ -200,7 +233,15 @@ mod tests {
         let values: Vec<f64> = cloud.positions.iter().map(linear_field).collect();
         let centre = cloud.find_node(&[0; DIM]).unwrap();
         let nb = full_list.of(centre);
-        let gc = gc_gradient(&corrector, centre, nb, &cloud.positions, &values, |_| true);
+        let gc = gc_gradient(
+            &corrector,
+            centre,
+            nb,
+            &cloud.positions,
+            &values,
+            |_| true,
+            PressureReference::Own,
+        );
         let plain = mps_gradient(
             &corrector.kernel,
             corrector.n0,
@@ -209,7 +250,7 @@ mod tests {
             &cloud.positions,
             &values,
             |_| true,
-            MpsReference::Own,
+            PressureReference::Own,
         );
         assert!((gc.value - plain).norm() < 1e-12);
         assert!((plain - slope()).norm() < 1e-12);
@@ -225,6 +266,7 @@ mod tests {
             &cloud.positions,
             &values,
             |_| true,
+            PressureReference::Own,
         );
         assert_eq!(g.fallback, None);
         assert!((g.value - slope()).norm() < 1e-10 * slope().norm());
@@ -245,6 +287,56 @@ mod tests {
     }
 
     #[test]
+    fn gc_with_p_min_is_gc_on_the_lattice_and_pushes_away_from_crowding_off_it() {
+        let d0 = 0.02;
+        let corrector = Corrector::for_lattice_tests(d0);
+        let gradient = |cloud: &LatticeCloud, i: usize, reference| {
+            let list = cloud.neighbour_list(corrector.kernel.re);
+            let values: Vec<f64> = cloud.positions.iter().map(linear_field).collect();
+            let g = gc_gradient(
+                &corrector,
+                i,
+                list.of(i),
+                &cloud.positions,
+                &values,
+                |_| true,
+                reference,
+            );
+            assert_eq!(g.fallback, None);
+            g.value
+        };
+        let lattice = LatticeCloud::square(7, d0);
+        let centre = lattice.find_node(&[0; DIM]).unwrap();
+        // sum_j w r_ij / r^2 = 0 on the lattice: exact for linear p, as GC
+        let on_lattice = gradient(&lattice, centre, PressureReference::Minimum);
+        assert!((on_lattice - slope()).norm() < 1e-10 * slope().norm());
+
+        let mut cloud = LatticeCloud::square(7, d0);
+        cloud.perturb(0.2 * d0, 4);
+        let list = cloud.neighbour_list(corrector.kernel.re);
+        let values: Vec<f64> = cloud.positions.iter().map(linear_field).collect();
+        let nb = list.of(centre);
+        let p_min = nb
+            .iter()
+            .map(|&j| values[j as usize])
+            .fold(values[centre], f64::min);
+        let b_i = corrector
+            .gc(centre, nb, &cloud.positions, |_| true)
+            .unwrap();
+        let crowding: Vector = nb
+            .iter()
+            .map(|&j| {
+                let r_ij = cloud.positions[j as usize] - cloud.positions[centre];
+                corrector.kernel.w(r_ij.norm()) / r_ij.norm_squared() * r_ij
+            })
+            .sum();
+        let expected = slope() + (values[centre] - p_min) / corrector.n0 * (b_i * crowding);
+        let with_p_min = gradient(&cloud, centre, PressureReference::Minimum);
+        assert!((with_p_min - expected).norm() < 1e-9 * slope().norm());
+        assert!((with_p_min - slope()).norm() > 1e-3 * slope().norm());
+    }
+
+    #[test]
     fn falls_back_to_mps_when_neighbours_are_collinear() {
         let d0 = 1.0;
         let corrector = Corrector::for_lattice_tests(d0);
@@ -261,6 +353,7 @@ mod tests {
             &cloud.positions,
             &values,
             on_axis,
+            PressureReference::Own,
         );
         assert_eq!(g.fallback, Some(CorrectionFailure::Singular));
         let plain = mps_gradient(
@@ -271,7 +364,7 @@ mod tests {
             &cloud.positions,
             &values,
             on_axis,
-            MpsReference::Own,
+            PressureReference::Own,
         );
         assert_eq!(g.value, plain);
     }
