@@ -536,6 +536,11 @@ impl ProjectionStep {
             }
             ParticleKind::Dirichlet => false,
         };
+        // what each pair term subtracts: p_i (GC, MPS) or p_min (their `-pmin` forms)
+        let reference = match model.gradient {
+            GradientScheme::Gc | GradientScheme::Mps => PressureReference::Own,
+            GradientScheme::GcPmin | GradientScheme::MpsPmin => PressureReference::Minimum,
+        };
         let mut fallbacks = 0;
         let mut corrections: Vec<(usize, Vector)> = Vec::new();
         let moving = (0..particles.n_owned).filter(|&i| moves(kinds[i]));
@@ -550,11 +555,7 @@ impl ProjectionStep {
                         &particles.position,
                         &particles.pressure,
                         include,
-                        if model.gradient == GradientScheme::Gc {
-                            PressureReference::Own
-                        } else {
-                            PressureReference::Minimum
-                        },
+                        reference,
                     );
                     fallbacks += usize::from(g.fallback.is_some());
                     g.value
@@ -567,11 +568,7 @@ impl ProjectionStep {
                     &particles.position,
                     &particles.pressure,
                     include,
-                    if model.gradient == GradientScheme::Mps {
-                        PressureReference::Own
-                    } else {
-                        PressureReference::Minimum
-                    },
+                    reference,
                 ),
             };
             corrections.push((i, -(dt / model.density) * gradient));

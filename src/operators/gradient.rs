@@ -12,9 +12,10 @@
 //! Choices: each form subtracts `p_i` ([`PressureReference::Own`]) or, as Koshizuka & Oka's
 //! stabilised MPS form, `p_min` ([`PressureReference::Minimum`]; with GC, not the paper's:
 //! `(1/n0) B_i sum_j (p_j - p_min)/r^2 r_ij w_ij`, the GC gradient plus `(p_i - p_min)/n0
-//! B_i sum_j w_ij r_ij / r^2`, a push away from where neighbours crowd, zero on the lattice). The neighbour filter `include(j)` lets the caller leave out, e.g.,
-//! surface-flagged wall particles, which method.md found to cause a corner blow-up; B_i is built
-//! from the same filtered neighbours as the sum it corrects.
+//! B_i sum_j w_ij r_ij / r^2`, a push away from where neighbours crowd, zero on the lattice).
+//! The neighbour filter `include(j)` lets the caller leave out, e.g., surface-flagged wall
+//! particles, which method.md found to cause a corner blow-up; B_i is built from the same
+//! filtered neighbours as the sum it corrects.
 
 use crate::kernel::Wendland;
 use crate::operators::corrective::{CorrectionFailure, Corrector};
