@@ -33,6 +33,8 @@ STABILISER_SETS = [
 ]
 # PND at B, as Fig. 4 compares it: max over the run, max after the start transient, mean
 PND_COLUMNS = ["pnd_max", "pnd_max_after", "pnd_mean"]
+# The figures of the tables that show a whole run of each case: RMSE, PND at B, max speed
+RUN_COLUMNS = ["rmse", "rmse_after", *PND_COLUMNS, "max_speed"]
 PND_HEADER = ("max \\|n/n0 - 1\\| at B | max after t = 0.01 s | mean \\|n/n0 - 1\\| at B")
 FULL = False   # set by ci/tables.py --full: also the slow 2.5 mm rows of table1
 
@@ -156,7 +158,6 @@ def table1():
 
 def scheme_study():
     """§4.2, irregular, d0 = 10 mm: the four Laplacians beside the paper's Table 1 row."""
-    columns = ["rmse", "rmse_after", *PND_COLUMNS, "max_speed"]
     lines = [
         "| Laplacian | RMSE at A, whole run (Pa) | after t = 0.01 s (Pa) | paper, Table 1 (Pa) "
         f"| {PND_HEADER} | max speed (m/s) |",
@@ -166,7 +167,7 @@ def scheme_study():
     for scheme in LAPLACIANS:
         result = outcome(IRREGULAR, scheme)
         results.append(result)
-        cells = figure_cells(result, columns)
+        cells = figure_cells(result, RUN_COLUMNS)
         paper = PAPER_TABLE1[10].get(scheme)
         lines.append(row([f"`{scheme}`", *cells[:2], pa(paper) if paper else "-", *cells[2:]]))
     lines += blow_up_notes(results)
@@ -179,7 +180,6 @@ def scheme_study():
 
 def stabilisers():
     """Each stabiliser off alone, all off, all on: §4.2 irregular and §4.1 regular, HL and CHL."""
-    columns = ["rmse", "rmse_after", *PND_COLUMNS, "max_speed"]
     lines = [
         "| test, start | stabilisers | scheme | RMSE at A, whole run (Pa) | after t = 0.01 s (Pa) "
         f"| {PND_HEADER} | max speed (m/s) |",
@@ -191,7 +191,8 @@ def stabilisers():
             for scheme in ("hl", "chl"):
                 result = outcome(case_path, scheme, 10, off)
                 results.append(result)
-                lines.append(row([test, name, scheme.upper(), *figure_cells(result, WALL_STUDY_COLUMNS)]))
+                lines.append(row([test, name, scheme.upper(),
+                                  *figure_cells(result, RUN_COLUMNS)]))
     lines += blow_up_notes(results)
     lines += ["", f"`{IRREGULAR}` and `{REGULAR}`, d0 = 10 mm, 0.4 s. The stabilisers (not in the "
               "paper's text): the neighbour criterion `surface_neighbour_ratio = 0.85` (free "
@@ -205,10 +206,9 @@ def stabilisers():
 
 
 # The cases of the wall studies (the wall model, where C_i is built): §4.2 irregular at 10 and
-# 5 mm, §4.1 regular at 10 mm, with their figures
+# 5 mm, §4.1 regular at 10 mm
 WALL_STUDY_CASES = ((IRREGULAR, "§4.2, irregular", 10), (IRREGULAR, "§4.2, irregular", 5),
                     (REGULAR, "§4.1, regular", 10))
-WALL_STUDY_COLUMNS = ["rmse", "rmse_after", *PND_COLUMNS, "max_speed"]
 
 
 def wall_study_header(variant_columns):
@@ -230,7 +230,7 @@ def wall_model():
                 result = outcome(case_path, scheme, d0, dummies_at_wall_pressure=at_wall)
                 results.append(result)
                 lines.append(row([test, f"{d0:g}", name, scheme.upper(),
-                                  *figure_cells(result, WALL_STUDY_COLUMNS)]))
+                                  *figure_cells(result, RUN_COLUMNS)]))
     lines += blow_up_notes(results)
     lines += ["", f"`{IRREGULAR}` and `{REGULAR}` with their stabilisers, 0.4 s; the dummy "
               "particles (the two outer wall layers) as the case files have them (in the PND and "
@@ -255,7 +255,8 @@ def correction_support():
                                           ("chl", "truncated", "CHL, truncated support")):
                 result = outcome(case_path, scheme, d0, off, correction_support=support)
                 results.append(result)
-                lines.append(row([test, f"{d0:g}", scale, name, *figure_cells(result, WALL_STUDY_COLUMNS)]))
+                lines.append(row([test, f"{d0:g}", scale, name,
+                                  *figure_cells(result, RUN_COLUMNS)]))
     lines += blow_up_notes(results)
     lines += ["", f"`{IRREGULAR}` and `{REGULAR}` with their stabilisers, 0.4 s; CHL's C_i built "
               "over the fluid, wall and dummy particles within re (`correction_support = "
