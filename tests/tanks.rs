@@ -244,9 +244,14 @@ fn a_blown_up_run_stops_every_rank_with_a_dump() {
     assert!(text.contains("dt_max = 5e-3") && text.contains("# [scheme.collision]"));
     let (finished, out) = run_to_failure("blow-up", &text);
     assert!(
-        ["left through", "non-finite", "time step (eq. 28) fell"]
-            .iter()
-            .any(|reason| finished.stderr.contains(reason)),
+        [
+            "left through",
+            "non-finite",
+            "time step (eq. 28) fell",
+            "past the halo's bound"
+        ]
+        .iter()
+        .any(|reason| finished.stderr.contains(reason)),
         "{}",
         finished.describe()
     );
@@ -277,6 +282,34 @@ fn a_collapsing_time_step_stops_the_run_as_a_blow_up() {
             && finished
                 .stderr
                 .contains("time step (eq. 28) fell to 7.576e-5 s"),
+        "{}",
+        finished.describe()
+    );
+    assert_dumped_without_summary(&out, 2);
+}
+
+/// A step whose explicit update moves a particle more than d0 / 2 (which the halo of
+/// re + d0 copies built at the step's start no longer covers) stops the run: here the tank at
+/// rest from t = 0 with dt_max = 0.05 s, whose first step (u_max = 0, so dt = dt_max) moves
+/// every fluid particle g dt^2 = 2.4525 d0 at d0 = 10 mm.
+#[test]
+fn a_step_that_outruns_the_halo_stops_the_run() {
+    let text = case_with("hydrostatic.toml", "chl", true)
+        .replace("d0 = 0.005", "d0 = 0.01")
+        .replace("dt_max = 1e-4", "dt_max = 0.05");
+    assert!(text.contains("dt_max = 0.05") && text.contains("d0 = 0.01 "));
+    let (finished, out) = run_to_failure("outran-halo", &text);
+    let moved: f64 = finished
+        .stderr
+        .split("a particle moved ")
+        .nth(1)
+        .and_then(|rest| rest.split(" d0").next())
+        .and_then(|number| number.parse().ok())
+        .unwrap_or_else(|| panic!("no displacement named: {}", finished.describe()));
+    let exact = 9.81 * 0.05f64.powi(2) / 0.01;
+    assert!((moved - exact).abs() < 1e-3, "{moved} d0 against {exact}");
+    assert!(
+        finished.stderr.contains("step 1,") && finished.stderr.contains("past the halo's bound"),
         "{}",
         finished.describe()
     );

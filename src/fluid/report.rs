@@ -10,6 +10,9 @@ pub enum StepFailure {
     Petsc(petsc::Error),
     /// A particle position became NaN or infinite.
     NonFinite(String),
+    /// A particle moved too far in the explicit update for the halo built at the step's
+    /// start to hold its new neighbours.
+    OutranHalo(String),
 }
 
 impl From<petsc::Error> for StepFailure {
@@ -22,7 +25,7 @@ impl std::fmt::Display for StepFailure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             StepFailure::Petsc(error) => write!(f, "{error}"),
-            StepFailure::NonFinite(what) => f.write_str(what),
+            StepFailure::NonFinite(what) | StepFailure::OutranHalo(what) => f.write_str(what),
         }
     }
 }

@@ -142,18 +142,32 @@ impl ProjectionStep {
         dt: f64,
         phases: &mut PhaseTimes,
     ) -> Result<StepReport, StepFailure> {
-        // The halo is built once per step with a skin of one d0 beyond re: a particle moves
-        // at most kappa d0 (eq. 28) in the explicit update and again in the correction, so
-        // every pair within re at r* (and at r^{k+1}) is found among these copies.
-        let halo_width = self.model.kernel.re + self.model.d0;
+        // The halo is built once per step, at r^k, with a skin of one d0 beyond re. The
+        // neighbours are searched again at r* only (the collisions and the shifts reuse that
+        // list), so the copies hold every pair within re at r* as long as no two particles
+        // close in by more than d0 in the explicit update: each moves at most d0 / 2. Eq. 28
+        // bounds the move by kappa d0 + dt^2 |g + viscous| (kappa = 0.2 as shipped), not by
+        // d0 / 2 outright, so the largest move is measured and a step past the bound stops
+        // the run (every rank alike, with 1 rank too, so that 1 and N ranks agree).
+        let halo_skin = self.model.d0;
+        let halo_width = self.model.kernel.re + halo_skin;
         phases.time("halo_and_migration", || {
             domain.migrate_and_build_halo(particles, halo_width)
         });
         self.find_neighbours(particles, phases)?;
-        phases.time("explicit", || {
+        let largest_move = phases.time("explicit", || {
             self.rates_at_start(particles);
-            self.explicit_update(particles, time, dt);
+            self.explicit_update(particles, time, dt)
         });
+        let largest_move = domain.max(largest_move);
+        if largest_move > 0.5 * halo_skin {
+            return Err(StepFailure::OutranHalo(format!(
+                "a particle moved {:.3} d0 in the explicit update, past the halo's bound of \
+                 0.5 d0 (re + d0 copies): the time step {dt:.3e} s is too large for the \
+                 accelerations (lower time.dt_max or time.courant)",
+                largest_move / self.model.d0
+            )));
+        }
         phases.time("halo_and_migration", || {
             domain.refresh_halo_motion(particles)
         });
@@ -267,23 +281,27 @@ impl ProjectionStep {
     /// `u* = u^k + dt (g_d(t) + nu lap u^k)`, `r* = r^k + dt u*` for fluid; inflow particles
     /// move at their own velocity; walls and dummies stay. g_d is taken at the step's start
     /// `t = t^k` (explicit Euler; the paper does not say).
-    fn explicit_update(&mut self, particles: &mut Particles, time: f64, dt: f64) {
+    /// Returns the largest displacement `dt |u*|` of an owned particle (a non-finite one is
+    /// left to the neighbour search, which names it).
+    fn explicit_update(&mut self, particles: &mut Particles, time: f64, dt: f64) -> f64 {
         let g = self.model.gravity.acceleration(time);
         let gravity = Vector::new(g[0], g[1]);
+        let mut largest_move: f64 = 0.0;
         for i in 0..particles.n_owned {
-            match particles.kind[i] {
+            let u = match particles.kind[i] {
                 ParticleKind::Fluid => {
                     let u = particles.velocity[i] + dt * (gravity + self.buffers.viscous[i]);
                     particles.velocity[i] = u;
-                    particles.position[i] += dt * u;
+                    u
                 }
-                ParticleKind::Inflow => {
-                    let u = particles.velocity[i];
-                    particles.position[i] += dt * u;
-                }
-                _ => {}
-            }
+                ParticleKind::Inflow => particles.velocity[i],
+                _ => continue,
+            };
+            particles.position[i] += dt * u;
+            let moved = dt * u.norm();
+            largest_move = largest_move.max(moved);
         }
+        largest_move
     }
 
     /// n* (stored in `particles.pnd`), (Dn/Dt)* with u* (or its stand-in `-n0 div u*`,

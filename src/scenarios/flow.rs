@@ -396,7 +396,7 @@ pub fn run(
                 }
             }
             Ok(Err(StepFailure::Petsc(error))) => Some(error.to_string()),
-            Ok(Err(StepFailure::NonFinite(what))) => Some(what),
+            Ok(Err(StepFailure::NonFinite(what) | StepFailure::OutranHalo(what))) => Some(what),
         };
         let end = StepEnd {
             out_dir,
