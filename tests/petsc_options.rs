@@ -132,8 +132,8 @@ fn options_nothing_read_are_warned_about_once_and_recorded() {
     assert!(lines_starting(&finished.stderr, UNUSED_WARNING).is_empty());
     assert!(unused_in_summary(&out).is_empty());
 
-    // a flow run: BoomerAMG's options are unused once GAMG is chosen (a warning, not an
-    // error); -ppe_pc_reuse_extra_its is ours and read
+    // a flow run: hypre's options, its type too, are unused once GAMG is chosen (a warning,
+    // not an error); -ppe_pc_reuse_extra_its is ours and read
     let (finished, out) = run_with(
         "options-unused-jet",
         "cases/jet-coarse.toml",
@@ -144,6 +144,8 @@ fn options_nothing_read_are_warned_about_once_and_recorded() {
             "gamg",
             "-ppe_pc_hypre_boomeramg_agg_nl",
             "1",
+            "-ppe_pc_hypre_type",
+            "boomeramg",
             "-ppe_pc_reuse_extra_its",
             "3",
         ],
@@ -151,10 +153,13 @@ fn options_nothing_read_are_warned_about_once_and_recorded() {
     ended_cleanly(&finished, 0);
     let warning = one_line(&finished, UNUSED_WARNING);
     assert!(
-        warning.ends_with(": -ppe_pc_hypre_boomeramg_agg_nl"),
+        warning.ends_with(": -ppe_pc_hypre_boomeramg_agg_nl -ppe_pc_hypre_type"),
         "{warning}"
     );
-    assert_eq!(unused_in_summary(&out), ["-ppe_pc_hypre_boomeramg_agg_nl"]);
+    assert_eq!(
+        unused_in_summary(&out),
+        ["-ppe_pc_hypre_boomeramg_agg_nl", "-ppe_pc_hypre_type"]
+    );
 }
 
 #[test]

@@ -4,6 +4,9 @@ use super::{c_string, check, ffi, from_c, DistMatrix, DistVector, Error, Result}
 use mpi::traits::AsRaw;
 use serde::Serialize;
 
+/// The preconditioner PCHYPRE runs when no `-pc_hypre_type` names one.
+const PETSC_HYPRE_DEFAULT: &str = "boomeramg";
+
 /// The code defaults of a solver, set before `KSPSetFromOptions` so that the options
 /// database (case file, then command line) overrides every one of them.
 #[derive(Clone, Debug, PartialEq)]
@@ -169,25 +172,30 @@ impl Solver {
             )?;
             check("KSPGetPC", ffi::KSPGetPC(solver.raw, &mut pc))?;
             check("PCSetType", ffi::PCSetType(pc, pc_type.as_ptr()))?;
-            // Only when the options do not name hypre's type: once PCHYPRESetType has run,
-            // PETSc reads the options of that type alone and `-<prefix>pc_hypre_type` would
-            // be left unused (measured: `-ppe_pc_hypre_type euclid` ran BoomerAMG).
-            let mut type_given = ffi::PETSC_FALSE;
-            check(
-                "PetscOptionsHasName",
-                ffi::PetscOptionsHasName(
-                    std::ptr::null_mut(),
-                    prefix_c.as_ptr(),
-                    c"-pc_hypre_type".as_ptr(),
-                    &mut type_given,
-                ),
-            )?;
-            if let (Some(hypre_type), ffi::PETSC_FALSE) = (defaults.hypre_type, type_given) {
-                let hypre_type = c_string(hypre_type)?;
+            // hypre's type is set here only if it is not PETSc's own default (BoomerAMG, which
+            // PCHYPRE takes when no type is named), and only when the options do not name
+            // one: once PCHYPRESetType has run, PETSc reads the options of that type alone and
+            // `-<prefix>pc_hypre_type` would be left unused (measured: `-ppe_pc_hypre_type
+            // euclid` ran BoomerAMG). Not probing for the default keeps the option out of the
+            // "used" set, so that with another PC it is reported unused.
+            if let Some(hypre_type) = defaults.hypre_type.filter(|&t| t != PETSC_HYPRE_DEFAULT) {
+                let mut type_given = ffi::PETSC_FALSE;
                 check(
-                    "PCHYPRESetType",
-                    ffi::PCHYPRESetType(pc, hypre_type.as_ptr()),
+                    "PetscOptionsHasName",
+                    ffi::PetscOptionsHasName(
+                        std::ptr::null_mut(),
+                        prefix_c.as_ptr(),
+                        c"-pc_hypre_type".as_ptr(),
+                        &mut type_given,
+                    ),
                 )?;
+                if type_given == ffi::PETSC_FALSE {
+                    let hypre_type = c_string(hypre_type)?;
+                    check(
+                        "PCHYPRESetType",
+                        ffi::PCHYPRESetType(pc, hypre_type.as_ptr()),
+                    )?;
+                }
             }
         }
         if self.options_accepted {
