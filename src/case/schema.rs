@@ -107,11 +107,14 @@ pub enum LaplacianNormalisation {
 pub enum CorrectionSupport {
     /// Fluid, wall and dummy neighbours (full support at walls).
     WithDummies,
-    /// Fluid and wall neighbours, but the lattice value C0 where the support is partial
+    /// As `Truncated`, but the lattice value C0 where the support is partial
     /// (`n_i < surface_pnd_ratio * n0` over those neighbours).
     LatticeWherePartial,
-    /// Fluid and wall neighbours only (the truncated support; unstable at tank walls in the
-    /// prototype, what §4.5's Table 2 needs where there are no dummies).
+    /// The Laplacian row's own support only: fluid, wall and inflow neighbours, and the
+    /// dummies only where they stand in for a wall particle (`dummy_pressure =
+    /// "nearest-wall"`). The truncated support at walls with `dummy_pressure = "none"`;
+    /// unstable at tank walls in the prototype, what §4.5's Table 2 needs where there are no
+    /// dummies.
     Truncated,
 }
 

@@ -514,7 +514,7 @@ impl ProjectionStep {
             return 0;
         }
         let mut fallbacks = 0;
-        let kinds = &particles.kind;
+        let in_row_support = &buffers.in_laplacian;
         for i in 0..n_owned {
             if buffers.global_row[i].is_none() {
                 continue;
@@ -525,9 +525,11 @@ impl ProjectionStep {
                 CorrectionSupport::WithDummies => {
                     model.corrector.chl_moment(i, nb, positions, |_| true)
                 }
+                // the row's own support: fluid, wall and inflow particles, and the dummies
+                // that stand in for a wall particle (`dummy_pressure = "nearest-wall"`)
                 CorrectionSupport::LatticeWherePartial | CorrectionSupport::Truncated => model
                     .corrector
-                    .chl_moment(i, nb, positions, |j| in_laplacian(kinds[j])),
+                    .chl_moment(i, nb, positions, |j| in_row_support[j]),
             };
             // method.md's partial support `n_i < 0.97 n0` over the moment's neighbours: the
             // threshold is the surface criterion's `surface_pnd_ratio` (0.97 by default)

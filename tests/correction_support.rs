@@ -1,0 +1,50 @@
+//! CHL's C_i over the Laplacian row's own support (`correction_support = "truncated"`) counts
+//! the dummies that stand in for a wall particle (`dummy_pressure = "nearest-wall"`): the row
+//! holds them, so its correction must see them. In the tank at rest every dummy within re of
+//! an unknown has a wall particle within re, so the row's support is the full one and the run
+//! is the `with-dummies` run bit for bit (until 2026-12-20 the truncated C_i left those dummies
+//! out, and the two runs differed from the first step).
+
+mod common;
+
+use common::{mpirun, scratch_dir, write_case};
+use std::time::Duration;
+
+const LIMIT: Duration = Duration::from_secs(300);
+
+/// probes.csv of the tank at rest (d0 = 10 mm, to t = 0.05 s, 2 ranks) with the mirror wall
+/// and `correction_support`.
+fn mirror_wall_probes(correction_support: &str) -> String {
+    let text = std::fs::read_to_string(common::repo_root().join("cases/hydrostatic.toml"))
+        .expect("read case");
+    let mut text = text;
+    for (from, to) in [
+        ("d0 = 0.005 ", "d0 = 0.01 ".to_string()),
+        ("end = 0.5 ", "end = 0.05 ".to_string()),
+        (
+            "gradient = \"gc\"",
+            format!(
+                "gradient = \"gc\"\ndummy_pressure = \"nearest-wall\"\n\
+                 correction_support = \"{correction_support}\""
+            ),
+        ),
+        ("snapshots = true", "snapshots = false".to_string()),
+    ] {
+        text = common::replace_once(&text, from, &to, "hydrostatic.toml");
+    }
+    let dir = scratch_dir(&format!("correction-support-{correction_support}"));
+    let case = write_case(&dir, "case.toml", &text);
+    let out = dir.join("out");
+    let out_str = out.display().to_string();
+    let finished = mpirun(2, &["run", &case, "--out", &out_str, "--quiet"], LIMIT);
+    assert_eq!(finished.code, Some(0), "{}", finished.describe());
+    std::fs::read_to_string(out.join("probes.csv")).expect("probes.csv")
+}
+
+#[test]
+fn the_truncated_support_holds_the_dummies_that_stand_in_for_walls() {
+    let full = mirror_wall_probes("with-dummies");
+    let truncated = mirror_wall_probes("truncated");
+    assert!(full.lines().count() > 5, "{full}");
+    assert_eq!(truncated, full, "the row's support is the full one here");
+}
