@@ -1,5 +1,6 @@
 //! Free-surface flow by the semi-implicit projection MPS-HS-(HL|CHL)-ECS-GC.
 pub mod collision;
+mod correctives;
 pub mod dummies;
 pub mod model;
 pub mod report;

@@ -24,12 +24,13 @@
 //! `inflow_pressure = "zero"`, Dirichlet rows (p = 0) counted with the surface.
 
 use super::collision::apply_collisions;
+use super::correctives::fill_correctives;
 use super::dummies::DummyMirrors;
 use super::model::FluidModel;
 use super::report::{StepFailure, StepReport};
 use super::shifting::ShiftReport;
 use super::sources::{hs_rate, ppe_source};
-use crate::case::{CorrectionSupport, DummyPressure, GradientScheme, InflowPressure, WallSurface};
+use crate::case::{DummyPressure, GradientScheme, InflowPressure, WallSurface};
 use crate::domain::Domain;
 use crate::neighbours::{NeighbourList, VerletNeighbours};
 use crate::operators::gradient::{gc_gradient, mps_gradient, PressureReference};
@@ -423,7 +424,14 @@ impl ProjectionStep {
                 buffers.initial_guess.push(particles.pressure[i]);
             }
         }
-        let corrective_fallbacks = self.fill_correctives(particles);
+        let corrective_fallbacks = fill_correctives(
+            model,
+            particles,
+            &buffers.neighbours,
+            &buffers.global_row,
+            &buffers.in_laplacian,
+            &mut buffers.correctives,
+        );
         let buffers = &mut self.buffers;
         let roles = ParticleRoles {
             global_row: &buffers.global_row,
@@ -498,51 +506,6 @@ impl ProjectionStep {
             }
         });
         Ok((report, unknowns, corrective_fallbacks))
-    }
-
-    /// C_i of the owned unknowns (CHL schemes only), by the case's `correction_support`,
-    /// falling back to the lattice C0 where the moment matrix is rejected. Returns the number
-    /// of fallbacks (partial support under `lattice-where-partial` not counted).
-    fn fill_correctives(&mut self, particles: &Particles) -> usize {
-        let model = &self.model;
-        let buffers = &mut self.buffers;
-        let n_owned = particles.n_owned;
-        let lattice_value = model.corrector.reference.chl_corrective;
-        buffers.correctives.clear();
-        buffers.correctives.resize(n_owned, lattice_value);
-        if !model.laplacian.scheme.needs_corrective_matrix() {
-            return 0;
-        }
-        let mut fallbacks = 0;
-        let in_row_support = &buffers.in_laplacian;
-        for i in 0..n_owned {
-            if buffers.global_row[i].is_none() {
-                continue;
-            }
-            let nb = buffers.neighbours.of(i);
-            let positions = &particles.position;
-            let moment = match model.correction_support {
-                CorrectionSupport::WithDummies => {
-                    model.corrector.chl_moment(i, nb, positions, |_| true)
-                }
-                // the row's own support: fluid, wall and inflow particles, and the dummies
-                // that stand in for a wall particle (`dummy_pressure = "nearest-wall"`)
-                CorrectionSupport::LatticeWherePartial | CorrectionSupport::Truncated => model
-                    .corrector
-                    .chl_moment(i, nb, positions, |j| in_row_support[j]),
-            };
-            // method.md's partial support `n_i < 0.97 n0` over the moment's neighbours: the
-            // threshold is the surface criterion's `surface_pnd_ratio` (0.97 by default)
-            let partial = moment.pnd < model.surface_pnd_ratio * model.lattice.n0;
-            if model.correction_support == CorrectionSupport::LatticeWherePartial && partial {
-                continue;
-            }
-            match model.corrector.invert_chl(&moment.matrix) {
-                Ok(c_i) => buffers.correctives[i] = c_i,
-                Err(_) => fallbacks += 1,
-            }
-        }
-        fallbacks
     }
 
     /// `u^{k+1} = u* - (dt/rho) <grad p>`, `r^{k+1} = r* + dt (u^{k+1} - u*)` for the owned
