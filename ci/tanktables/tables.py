@@ -199,7 +199,7 @@ def stabilisers():
               "surface also needs fewer than 0.85 N0 neighbours; off: line removed), "
               "`laplacian_normalisation = \"lattice\"` (off: `\"none\"`, the paper's operator "
               "scale), `[scheme.shifting]` (Fickian shifting; off: table removed) and "
-              "`[scheme.collision]` (Koshizuka & Oka, 0.8 d0, restitution 0.2; off: table "
+              "`[scheme.collision]` (method.md's prototype: 0.8 d0, restitution 0.2; off: table "
               "removed). "
               + settings_note()]
     return "\n".join(lines) + "\n"

@@ -1,4 +1,5 @@
-//! The collision stabiliser (Koshizuka & Oka 1996, as method.md's prototype used it): a fluid
+//! The collision stabiliser of MPS codes (e.g. Lee et al. 2011, Comput. Methods Appl. Mech.
+//! Engrg. 200, 1113-1125; its parameters here are method.md's prototype's): a fluid
 //! particle closer than `distance` to a neighbour that it approaches loses the approaching
 //! part of the relative normal velocity, with restitution e.
 //!
