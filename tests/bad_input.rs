@@ -24,7 +24,7 @@ struct BadCase {
     reason: &'static str,
 }
 
-const BAD_CASES: [BadCase; 7] = [
+const BAD_CASES: [BadCase; 8] = [
     BadCase {
         tag: "unknown-field",
         base: "poisson.toml",
@@ -80,6 +80,14 @@ const BAD_CASES: [BadCase; 7] = [
         to: "name = \"A\"",
         field: "probes[1].name",
         reason: "duplicate probe name \"A\"",
+    },
+    BadCase {
+        tag: "courant-past-the-halo",
+        base: "hydrostatic.toml",
+        from: "courant = 0.2",
+        to: "courant = 0.5",
+        field: "time.courant",
+        reason: "must be in (0, 0.5)",
     },
 ];
 

@@ -126,8 +126,12 @@ fn options_nothing_read_are_warned_about_once_and_recorded() {
     assert!(warning.ends_with(": -ppe_ksp_tpye"), "{warning}");
     assert_eq!(unused_in_summary(&out), ["-ppe_ksp_tpye"]);
 
-    // a clean run: no warning, an empty list
-    let (finished, out) = run_with("options-unused-none", "cases/poisson.toml", &[]);
+    // a clean run: no warning, an empty list (hypre's type, named, is read where hypre runs)
+    let (finished, out) = run_with(
+        "options-unused-none",
+        "cases/poisson.toml",
+        &["-ppe_pc_hypre_type", "boomeramg"],
+    );
     ended_cleanly(&finished, 0);
     assert!(lines_starting(&finished.stderr, UNUSED_WARNING).is_empty());
     assert!(unused_in_summary(&out).is_empty());

@@ -291,13 +291,28 @@ fn a_collapsing_time_step_stops_the_run_as_a_blow_up() {
 /// A step whose explicit update moves a particle more than d0 / 2 (which the halo of
 /// re + d0 copies built at the step's start no longer covers) stops the run: here the tank at
 /// rest from t = 0 with dt_max = 0.05 s, whose first step (u_max = 0, so dt = dt_max) moves
-/// every fluid particle g dt^2 = 2.4525 d0 at d0 = 10 mm.
+/// every fluid particle g dt^2 = 2.4525 d0 at d0 = 10 mm. On 1 rank too (no halo there,
+/// but 1 and N ranks must run the same steps).
 #[test]
 fn a_step_that_outruns_the_halo_stops_the_run() {
     let text = case_with("hydrostatic.toml", "chl", true)
         .replace("d0 = 0.005", "d0 = 0.01")
         .replace("dt_max = 1e-4", "dt_max = 0.05");
     assert!(text.contains("dt_max = 0.05") && text.contains("d0 = 0.01 "));
+    let dir = scratch_dir("outran-halo-1-rank");
+    let case = write_case(&dir, "case.toml", &text);
+    let out_str = dir.join("out").display().to_string();
+    let one_rank = common::mpirun(
+        1,
+        &["run", &case, "--out", &out_str, "--quiet"],
+        Duration::from_secs(300),
+    );
+    assert_eq!(one_rank.code, Some(4), "{}", one_rank.describe());
+    assert!(
+        one_rank.stderr.contains("step 1,") && one_rank.stderr.contains("past the halo's bound"),
+        "{}",
+        one_rank.describe()
+    );
     let (finished, out) = run_to_failure("outran-halo", &text);
     let moved: f64 = finished
         .stderr

@@ -446,7 +446,17 @@ fn check_time(check: &mut Checker, case: &Case) {
         );
         check.fail("time.dt_max", reason);
     }
-    check.in_half_open_above("time.courant", time.courant, 0.0, 1.0);
+    // the fastest particle moves courant d0 in a Courant-limited step (eq. 28), and the halo
+    // built at the step's start holds every pair only while each moves less than d0 / 2
+    // (src/fluid/step.rs): a courant of 0.5 or more would stop the run at such a step
+    if !(time.courant > 0.0 && time.courant < 0.5) {
+        let reason = format!(
+            "must be in (0, 0.5): a step moves the fastest particle courant d0 (eq. 28), and \
+             each may move less than d0 / 2 (the halo's bound), got {}",
+            Num(time.courant)
+        );
+        check.fail("time.courant", reason);
+    }
     check.positive("time.steady_tolerance", time.steady_tolerance);
 }
 

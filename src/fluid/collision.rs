@@ -1,5 +1,6 @@
-//! The collision stabiliser of MPS codes (e.g. Lee et al. 2011, Comput. Methods Appl. Mech.
-//! Engrg. 200, 1113-1125; its parameters here are method.md's prototype's): a fluid
+//! The collision stabiliser of MPS codes (commonly credited to Koshizuka, Nobe & Oka 1998, Int.
+//! J. Numer. Methods Fluids 26, 751-769; also e.g. Lee et al. 2011, Comput. Methods Appl.
+//! Mech. Engrg. 200, 1113-1125; its parameters here are method.md's prototype's): a fluid
 //! particle closer than `distance` to a neighbour that it approaches loses the approaching
 //! part of the relative normal velocity, with restitution e.
 //!

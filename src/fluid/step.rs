@@ -72,8 +72,9 @@ pub struct ProjectionStep {
 }
 
 /// The Verlet skin of the neighbour lists, over d0: candidates within re + 0.5 d0 serve every
-/// configuration until some particle has moved 0.25 d0, i.e. both searches of a step (at r^k
-/// and r*, a particle moves at most about courant d0 = 0.2 d0 in between) and, in a slow flow,
+/// configuration until some particle has moved 0.25 d0 (checked at every search, which searches
+/// afresh past it), i.e. both searches of a step (at r^k and r*, a particle moves about
+/// courant d0 = 0.2 d0 in between, eq. 28, plus dt^2 |a|) and, in a slow flow,
 /// hundreds of steps. Measured (tank, d0 10 mm, 1000 steps, 1 rank): neighbours 1.08 ms/step
 /// with a fresh search at both, 0.10 / 0.12 / 0.12 / 0.14 ms/step with skins 0.1 / 0.25 / 0.5
 /// / 1.0 d0; 0.5 keeps the margin for fast flows (jets) at little cost.
@@ -161,6 +162,11 @@ impl ProjectionStep {
             self.explicit_update(particles, time, dt)
         });
         let largest_move = domain.max(largest_move);
+        if largest_move.is_infinite() {
+            return Err(StepFailure::NonFinite(
+                "the explicit update gave a particle a non-finite velocity or position".into(),
+            ));
+        }
         if largest_move > 0.5 * halo_skin {
             return Err(StepFailure::OutranHalo(format!(
                 "a particle moved {:.3} d0 in the explicit update, past the halo's bound of \
@@ -282,8 +288,9 @@ impl ProjectionStep {
     /// `u* = u^k + dt (g_d(t) + nu lap u^k)`, `r* = r^k + dt u*` for fluid; inflow particles
     /// move at their own velocity; walls and dummies stay. g_d is taken at the step's start
     /// `t = t^k` (explicit Euler; the paper does not say).
-    /// Returns the largest displacement `dt |u*|` of an owned particle (a non-finite one is
-    /// left to the neighbour search, which names it).
+    /// Returns the largest displacement `dt |u|` of an owned fluid (`u = u*`) or inflow
+    /// particle, infinite if one is not finite (so that a max-reduction carries it to every
+    /// rank).
     fn explicit_update(&mut self, particles: &mut Particles, time: f64, dt: f64) -> f64 {
         let g = self.model.gravity.acceleration(time);
         let gravity = Vector::new(g[0], g[1]);
@@ -300,7 +307,11 @@ impl ProjectionStep {
             };
             particles.position[i] += dt * u;
             let moved = dt * u.norm();
-            largest_move = largest_move.max(moved);
+            largest_move = if moved.is_finite() {
+                largest_move.max(moved)
+            } else {
+                f64::INFINITY
+            };
         }
         largest_move
     }

@@ -20,9 +20,11 @@
 //! offers its nearest owned candidate and the global nearest wins (ties: lowest global id,
 //! which is the lowest index of a one-rank run). The fits are evaluated by the one rank whose
 //! subdomain holds the probe point, over its owned and halo particles: every particle within
-//! re of the point lies within re of that subdomain, so inside the halo (width re + d0), and
-//! the set is the one a single rank would use. The caller refreshes the halo copies' motion
-//! and PND before sampling.
+//! re of the point lies within re of that subdomain, so inside the halo (width re + d0, built
+//! at the step's start) as long as no particle moved d0 or more in the step, and the set is
+//! the one a single rank would use. The explicit update's move is checked (under d0 / 2,
+//! src/fluid/step.rs); the correction's, the collisions' and the shifts' are not. The caller
+//! refreshes the halo copies' motion and PND before sampling.
 //!
 //! Quantities: `pressure` (Pa), `pnd-ratio` (n/n0 of the sampled particles), `velocity`
 //! (speed |u|, m/s), `scalar` (the pressure field, which holds phi in scalar problems).
