@@ -234,8 +234,14 @@ fn inconsistent_geometry_and_ranges() {
     );
     assert_eq!(
         message(&with_line(15, "dt_max = 2e-5\ncourant = 1.5")),
-        "cases/x.toml:16:11: time.courant: must be in (0, 1], got 1.5"
+        "cases/x.toml:16:11: time.courant: must be in (0, 0.5): a step moves the fastest \
+         particle courant d0 (eq. 28), and each may move less than d0 / 2 (the halo's bound), \
+         got 1.5"
     );
+    // 0.5 itself is refused (a Courant-limited step moves the fastest particle d0 / 2 before
+    // any acceleration)
+    assert!(message(&with_line(15, "dt_max = 2e-5\ncourant = 0.5"))
+        .contains("time.courant: must be in (0, 0.5)"));
     let disorder = "[initial]\ndisorder = { amplitude_over_d0 = 0.5 }";
     assert_eq!(
         message(&format!("{BASE}{disorder}\n")),
