@@ -328,7 +328,8 @@ pub struct TimeControl {
     /// Largest time step (s), > 0 and <= `end`. Required. Paper: 2e-5 (§4.1, §4.2), 2e-4
     /// (§4.3, §4.4).
     pub dt_max: f64,
-    /// Courant ratio kappa, in (0, 1]. Default: 0.2 (the paper's).
+    /// Courant ratio kappa, in (0, 0.5) (the halo's bound on a step's explicit move, d0 / 2).
+    /// Default: 0.2 (the paper's).
     #[serde(default = "default_courant")]
     pub courant: f64,
     /// Transient or steady. Default: `"transient"`.
