@@ -16,23 +16,19 @@ const LIMIT: Duration = Duration::from_secs(300);
 /// probes.csv of the tank at rest (d0 = 10 mm, to t = 0.05 s, 2 ranks) with `dummy_pressure`
 /// and `correction_support`.
 fn tank_probes(dummy_pressure: &str, correction_support: &str) -> String {
-    let text = std::fs::read_to_string(common::repo_root().join("cases/hydrostatic.toml"))
-        .expect("read case");
-    let mut text = text;
-    for (from, to) in [
-        ("d0 = 0.005 ", "d0 = 0.01 ".to_string()),
-        ("end = 0.5 ", "end = 0.05 ".to_string()),
-        (
-            "gradient = \"gc\"",
-            format!(
-                "gradient = \"gc\"\ndummy_pressure = \"{dummy_pressure}\"\n\
-                 correction_support = \"{correction_support}\""
-            ),
-        ),
-        ("snapshots = true", "snapshots = false".to_string()),
-    ] {
-        text = common::replace_once(&text, from, &to, "hydrostatic.toml");
-    }
+    let wall_model = format!(
+        "gradient = \"gc\"\ndummy_pressure = \"{dummy_pressure}\"\n\
+         correction_support = \"{correction_support}\""
+    );
+    let text = common::edited_case(
+        "hydrostatic.toml",
+        &[
+            ("d0 = 0.005 ", "d0 = 0.01 "),
+            ("end = 0.5 ", "end = 0.05 "),
+            ("gradient = \"gc\"", &wall_model),
+            ("snapshots = true", "snapshots = false"),
+        ],
+    );
     let dir = scratch_dir(&format!(
         "correction-support-{dummy_pressure}-{correction_support}"
     ));

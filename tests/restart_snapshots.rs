@@ -16,19 +16,17 @@ const LIMIT: Duration = Duration::from_secs(300);
 /// The tank at rest at d0 = 10 mm, dt 1e-3 s, for `steps` steps: a snapshot every 5 ms (every
 /// 5 steps), a checkpoint every 10 steps.
 fn case_text(steps: usize) -> String {
-    let text = std::fs::read_to_string(common::repo_root().join("cases/hydrostatic.toml"))
-        .expect("read case");
-    let replace_once =
-        |text: &str, from: &str, to: &str| common::replace_once(text, from, to, "hydrostatic.toml");
-    let text = replace_once(&text, "d0 = 0.005", "d0 = 0.01");
-    let text = replace_once(&text, "dt_max = 1e-4", "dt_max = 1e-3");
-    let text = replace_once(
-        &text,
-        "end = 0.5 ",
-        &format!("end = {} ", steps as f64 * 1e-3),
-    );
-    let text = replace_once(&text, "interval = 0.01", "interval = 0.005");
-    replace_once(&text, "[output]", "[output]\ncheckpoint_steps = 10")
+    let end = format!("end = {} ", steps as f64 * 1e-3);
+    common::edited_case(
+        "hydrostatic.toml",
+        &[
+            ("d0 = 0.005", "d0 = 0.01"),
+            ("dt_max = 1e-4", "dt_max = 1e-3"),
+            ("end = 0.5 ", &end),
+            ("interval = 0.01", "interval = 0.005"),
+            ("[output]", "[output]\ncheckpoint_steps = 10"),
+        ],
+    )
 }
 
 /// The `file` attributes of a PVD, in order.

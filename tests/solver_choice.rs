@@ -14,23 +14,17 @@ const LIMIT: Duration = Duration::from_secs(120);
 /// The ksp type that ran for the tank at rest (d0 = 20 mm, three steps) with `laplacian` and
 /// `dummy_pressure`.
 fn ksp_type(laplacian: &str, dummy_pressure: &str) -> String {
-    let text = std::fs::read_to_string(common::repo_root().join("cases/hydrostatic.toml"))
-        .expect("read case");
-    let mut text = text;
-    for (from, to) in [
-        ("d0 = 0.005 ", "d0 = 0.02 ".to_string()),
-        (
-            "laplacian = \"chl\"",
-            format!("laplacian = \"{laplacian}\""),
-        ),
-        (
-            "gradient = \"gc\"",
-            format!("gradient = \"gc\"\ndummy_pressure = \"{dummy_pressure}\""),
-        ),
-        ("snapshots = true", "snapshots = false".to_string()),
-    ] {
-        text = common::replace_once(&text, from, &to, "hydrostatic.toml");
-    }
+    let scheme = format!("laplacian = \"{laplacian}\"");
+    let wall_model = format!("gradient = \"gc\"\ndummy_pressure = \"{dummy_pressure}\"");
+    let text = common::edited_case(
+        "hydrostatic.toml",
+        &[
+            ("d0 = 0.005 ", "d0 = 0.02 "),
+            ("laplacian = \"chl\"", &scheme),
+            ("gradient = \"gc\"", &wall_model),
+            ("snapshots = true", "snapshots = false"),
+        ],
+    );
     let tag = format!("solver-{laplacian}-{dummy_pressure}");
     let dir = scratch_dir(&tag);
     let case = write_case(&dir, "case.toml", &text);

@@ -265,6 +265,17 @@ pub fn replace_once(text: &str, from: &str, to: &str, file: &str) -> String {
     text.replacen(from, to, 1)
 }
 
+/// The case file `cases/FILE` with each `(from, to)` of `edits` substituted in turn, each
+/// matching exactly once ([`replace_once`]).
+pub fn edited_case(file: &str, edits: &[(&str, &str)]) -> String {
+    let path = repo_root().join("cases").join(file);
+    let text = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+    edits
+        .iter()
+        .fold(text, |text, (from, to)| replace_once(&text, from, to, file))
+}
+
 /// Writes `text` as a case file `name` in `dir` and returns its path as a string.
 pub fn write_case(dir: &Path, name: &str, text: &str) -> String {
     let path = dir.join(name);
