@@ -2,11 +2,12 @@
 //! GMRES once the dummies stand in for their wall particle's unknown
 //! (`dummy_pressure = "nearest-wall"`), which makes even HL's matrix non-symmetric (until
 //! 2026-12-20 CG was handed that matrix), and GMRES for CHL. Read from the summary of a
-//! short run, the solver that actually ran.
+//! short run, the solver that actually ran, and from `chlmps check`, which reports the same
+//! defaults before any run (both from `scenarios::pressure_solver_defaults`).
 
 mod common;
 
-use common::{mpirun, read_summary, scratch_dir, write_case};
+use common::{chlmps, mpirun, read_summary, scratch_dir, write_case};
 use std::time::Duration;
 
 const LIMIT: Duration = Duration::from_secs(120);
@@ -41,10 +42,22 @@ fn ksp_type(laplacian: &str, dummy_pressure: &str) -> String {
     ];
     let finished = mpirun(2, &args, LIMIT);
     assert_eq!(finished.code, Some(0), "{tag}: {}", finished.describe());
-    read_summary(&out)["solver"]["ksp_type"]
+    let ran = read_summary(&out)["solver"]["ksp_type"]
         .as_str()
         .expect("solver.ksp_type")
-        .to_string()
+        .to_string();
+    let checked = chlmps(&["check", &case], LIMIT);
+    assert_eq!(checked.code, Some(0), "{tag}: {}", checked.describe());
+    let reported = format!("  solver: {ran} + hypre/boomeramg");
+    assert!(
+        checked
+            .stdout
+            .lines()
+            .any(|line| line.starts_with(&reported)),
+        "{tag}: chlmps check should report {reported:?}:\n{}",
+        checked.stdout
+    );
+    ran
 }
 
 #[test]

@@ -4,7 +4,6 @@
 use super::Failure;
 use crate::case::{Case, Geometry, Probe, ProbeSampling};
 use crate::geometry::InitialParticles;
-use crate::operators::LaplacianScheme;
 use crate::particles::{ParticleKind, Vector};
 use crate::scenarios::diffusion;
 use std::collections::BTreeMap;
@@ -21,9 +20,9 @@ fn count_kinds(kinds: &[ParticleKind]) -> BTreeMap<String, usize> {
     counts
 }
 
-/// The solver a matrix of `scheme` gets before any option overrides it.
-fn default_solver(symmetric: bool) -> String {
-    let defaults = crate::petsc::KrylovDefaults::for_poisson(symmetric);
+/// The solver the case's pressure matrix gets before any option overrides it.
+fn default_solver(case: &Case) -> String {
+    let defaults = crate::scenarios::pressure_solver_defaults(case);
     format!(
         "{} + {}/{} (rtol {:e}), prefix ppe_",
         defaults.ksp_type,
@@ -116,7 +115,6 @@ pub fn check(path: &Path) -> Result<(), Failure> {
         Geometry::GridPoisson(grid) => {
             let m = grid.cells as usize - 1;
             println!("  unknowns: {}", m * m);
-            println!("  solver: {}", default_solver(true));
         }
         Geometry::UnitSquare(square) => {
             let lattice = diffusion::build_lattice(square);
@@ -126,8 +124,6 @@ pub fn check(path: &Path) -> Result<(), Failure> {
                 lattice.particles.len(),
                 lattice.unknowns
             );
-            let scheme: LaplacianScheme = case.scheme.laplacian;
-            println!("  solver: {}", default_solver(scheme.is_symmetric()));
         }
         Geometry::Tank(_)
         | Geometry::Jet(_)
@@ -138,10 +134,9 @@ pub fn check(path: &Path) -> Result<(), Failure> {
             for line in with_sampled_particles(lines, &case, &initial) {
                 println!("  {line}");
             }
-            let symmetric = case.scheme.pressure_matrix_is_symmetric();
-            println!("  solver: {}", default_solver(symmetric));
         }
     }
+    println!("  solver: {}", default_solver(&case));
     if !case.petsc.options.trim().is_empty() {
         println!("  case-file PETSc options: {}", case.petsc.options.trim());
     }

@@ -7,11 +7,11 @@ use crate::case::{Case, Geometry};
 use crate::checkpoint::{self, signals::StopRequest, CaseIdentity};
 use crate::output::progress::Progress;
 use crate::output::stderr_line;
-use crate::petsc::{Error as PetscError, KrylovDefaults, Petsc, Solver, UnusedOptionsWarning};
+use crate::petsc::{Error as PetscError, Petsc, Solver, UnusedOptionsWarning};
 use crate::scenarios::flow::{self, FlowFailure, RunControls};
 use crate::scenarios::flow_meter::RunLimits;
 use crate::scenarios::flow_probes::SteadyFigures;
-use crate::scenarios::{diffusion, grid_poisson};
+use crate::scenarios::{diffusion, grid_poisson, pressure_solver_defaults};
 use crate::summary::{IterationStats, SolverSummary, Summary};
 use crate::timing::PhaseTimes;
 use mpi::topology::SimpleCommunicator;
@@ -76,17 +76,6 @@ fn default_output_dir(case_path: &Path) -> PathBuf {
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "run".to_string());
     PathBuf::from("runs").join(stem)
-}
-
-/// The code defaults of the case's pressure solver (as its scenario sets them).
-fn solver_defaults(case: &Case) -> KrylovDefaults {
-    match &case.geometry {
-        Geometry::GridPoisson(_) => grid_poisson::solver_defaults(),
-        Geometry::UnitSquare(_) => {
-            KrylovDefaults::for_poisson(case.scheme.laplacian.is_symmetric())
-        }
-        _ => KrylovDefaults::for_poisson(case.scheme.pressure_matrix_is_symmetric()),
-    }
 }
 
 /// A failure with PETSc's rejection of the solver's options turned into bad input that says
@@ -161,7 +150,7 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
     // them, and the run stops there.
     let help = petsc.has_option("-help")?;
     drop(
-        Solver::new(world, PPE_PREFIX, &solver_defaults(&case))
+        Solver::new(world, PPE_PREFIX, &pressure_solver_defaults(&case))
             .map_err(|e| options_failure(e.into(), &sources))?,
     );
     if help {
@@ -283,7 +272,7 @@ fn run_scenario(
     match &case.geometry {
         Geometry::GridPoisson(geometry) => {
             let mut solver = phases.time("setup", || {
-                Solver::new(world, PPE_PREFIX, &grid_poisson::solver_defaults())
+                Solver::new(world, PPE_PREFIX, &pressure_solver_defaults(case))
             })?;
             let result = grid_poisson::solve(world, geometry, &mut solver, phases)?;
             if show {

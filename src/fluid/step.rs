@@ -92,17 +92,16 @@ fn in_laplacian(kind: ParticleKind) -> bool {
 }
 
 impl ProjectionStep {
-    /// Creates the pressure solver (options prefix `prefix`, CG for a symmetric pressure
-    /// matrix, GMRES otherwise, BoomerAMG) for `model`.
+    /// Creates the pressure solver for `model` (options prefix `prefix`) from the code
+    /// defaults `defaults`: the case's, [`crate::scenarios::pressure_solver_defaults`] (CG for
+    /// a symmetric pressure matrix, GMRES otherwise, BoomerAMG).
     pub fn new(
         comm: &SimpleCommunicator,
         model: FluidModel,
         prefix: &str,
+        defaults: &KrylovDefaults,
     ) -> petsc::Result<ProjectionStep> {
-        let symmetric =
-            crate::case::pressure_matrix_is_symmetric(model.laplacian.scheme, model.dummy_pressure);
-        let defaults = KrylovDefaults::for_poisson(symmetric);
-        let mut solver = Solver::new(comm, prefix, &defaults)?;
+        let mut solver = Solver::new(comm, prefix, defaults)?;
         solver.set_initial_guess_nonzero(true)?;
         // The PPE matrix changes little from step to step: BoomerAMG's hierarchy is kept
         // until it costs DEFAULT_REUSE_EXTRA_ITERATIONS more iterations than when it was

@@ -347,11 +347,7 @@ pub fn run(
     let laplacian = Laplacian::new(scheme, operators.kernel, &operators.lattice);
     let system = phases.time("assembly", || assemble(&laplacian, shift))?;
     let boundary_rhs = system.rhs.to_local_vec()?;
-    let mut solver = Solver::new(
-        comm,
-        prefix,
-        &KrylovDefaults::for_poisson(scheme.is_symmetric()),
-    )?;
+    let mut solver = Solver::new(comm, prefix, &super::pressure_solver_defaults(case))?;
     solver.set_operator(&system.matrix)?;
     solver.set_initial_guess_nonzero(true)?;
     let mut phi = vec![0.0; rows.len()];

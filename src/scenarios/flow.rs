@@ -273,7 +273,9 @@ pub fn run(
         open.restore(saved, comm.rank() == 0);
     }
     let scheme = model.scheme_name();
-    let mut projection = ProjectionStep::new(comm, model, prefix).map_err(FlowFailure::Petsc)?;
+    let mut projection =
+        ProjectionStep::new(comm, model, prefix, &super::pressure_solver_defaults(case))
+            .map_err(FlowFailure::Petsc)?;
     let time = case
         .time
         .as_ref()

@@ -17,9 +17,7 @@
 //! defaults are CG with BoomerAMG.
 
 use crate::case::{GridPoissonGeometry, ManufacturedSolution};
-use crate::petsc::{
-    self, DistMatrix, DistVector, Index, KrylovDefaults, MatrixRows, SolveReport, Solver,
-};
+use crate::petsc::{self, DistMatrix, DistVector, Index, MatrixRows, SolveReport, Solver};
 use crate::timing::PhaseTimes;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
@@ -149,11 +147,6 @@ pub fn solve(
         rms_error: (sum_sq / unknowns as f64).sqrt(),
         solve: report,
     })
-}
-
-/// The solver defaults of this problem: its matrix is symmetric positive definite.
-pub fn solver_defaults() -> KrylovDefaults {
-    KrylovDefaults::for_poisson(true)
 }
 
 #[cfg(test)]
