@@ -3,7 +3,9 @@
 //! the new PVD (ParaView resolves them so). Until 2026-12-20 the earlier entries kept their
 //! paths relative to the first directory and pointed at nothing. And a restart that would run
 //! no step (`time.end` not past the checkpoint, `--max-steps` not past its step) is bad input,
-//! not a finished run.
+//! not a finished run. A run also writes a snapshot at its end when the schedule does not
+//! land there, and that one leaves the schedule alone: the restart writes at the times a
+//! straight run to the later end does.
 
 mod common;
 
@@ -36,6 +38,23 @@ fn pvd_files(pvd: &Path) -> Vec<String> {
         .skip(1)
         .map(|rest| rest.split('"').next().expect("closing quote").to_string())
         .collect()
+}
+
+/// The `timestep` attributes of a PVD, in order.
+fn pvd_times(pvd: &Path) -> Vec<f64> {
+    let text = std::fs::read_to_string(pvd).expect("read the PVD");
+    text.split("timestep=\"")
+        .skip(1)
+        .map(|rest| {
+            let value = rest.split('"').next().expect("closing quote");
+            value.parse().expect("a timestep")
+        })
+        .collect()
+}
+
+/// `times` rounded to the step (1e-3 s) they were written after.
+fn steps_of(times: &[f64]) -> Vec<i64> {
+    times.iter().map(|t| (t / 1e-3).round() as i64).collect()
 }
 
 #[test]
@@ -87,6 +106,32 @@ fn a_restart_into_another_directory_lists_every_snapshot_where_it_is() {
             second.join(rebased).canonicalize().unwrap()
         );
     }
+
+    // The schedule (after step 1, then 5 ms after the last) and the end: steps 1, 6 and 10.
+    let first_steps = steps_of(&pvd_times(&first.join("snapshots.pvd")));
+    assert_eq!(first_steps, [1, 6, 10], "the first run's snapshots");
+    // A straight run to step 20 (1, 6, 11, 16, and its end, 20): the restart writes the same,
+    // and keeps the first run's end (10) among them.
+    let straight = dir.join("straight");
+    let straight_out = straight.display().to_string();
+    let run = mpirun(
+        2,
+        &["run", &longer_case, "--out", &straight_out, "--quiet"],
+        LIMIT,
+    );
+    assert_eq!(run.code, Some(0), "{}", run.describe());
+    let straight_steps = steps_of(&pvd_times(&straight.join("snapshots.pvd")));
+    assert_eq!(
+        straight_steps,
+        [1, 6, 11, 16, 20],
+        "the straight run's snapshots"
+    );
+    let restarted_steps = steps_of(&pvd_times(&second.join("snapshots.pvd")));
+    assert_eq!(
+        restarted_steps,
+        [1, 6, 10, 11, 16, 20],
+        "the restart's snapshots"
+    );
 }
 
 #[test]

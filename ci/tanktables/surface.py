@@ -24,6 +24,13 @@ FIGURE_TIME = 4.55   # s: Fig. 10
 # s: the layer under the surface at earlier times too (does HL's field degrade as the run goes?)
 TIMES = (1.5, 3.0, FIGURE_TIME)
 WINDOW = (4.0, 4.6)  # s: every snapshot in it, for a figure less at the mercy of one instant
+INTERVAL = 0.05      # s: jet.toml's output.interval
+# s: the window's upper bound as handed to surface_field.py. The scheduled snapshots only: since
+# 2026-12-20 a run also writes one at its end (4.6 s), which this bound leaves out, so that the
+# window holds the snapshots it held before. The schedule puts the last one before END at most
+# 91 steps' drift (dt <= dt_max = 2e-4 s each, 0.018 s) after 0.0002 + 91 x 0.05 = 4.5502 s,
+# well below this bound, and the next one past END.
+WINDOW_UPPER_BOUND = WINDOW[1] - INTERVAL / 2
 RESOLUTIONS = (("5 mm", 0.005, False), ("2.5 mm (the paper's)", 0.0025, True))
 HELPER = runs.ROOT / "ci" / "tanktables" / "surface_field.py"
 DEBIAN_PYTHON = "/usr/bin/python3"   # has numpy and meshio (python3-meshio, ci/deps)
@@ -40,7 +47,7 @@ def surface_outcome(scheme, d0):
 
 def _measure(outcome):
     result = subprocess.run([DEBIAN_PYTHON, str(HELPER), str(runs.ROOT / outcome["run_dir"]),
-                             *map(str, WINDOW), *map(str, TIMES)],
+                             str(WINDOW[0]), str(WINDOW_UPPER_BOUND), *map(str, TIMES)],
                             capture_output=True, text=True)
     if result.returncode != 0:
         runs.fail(f"{HELPER.name} on {outcome['run_dir']}: {result.stderr.strip()}")

@@ -460,7 +460,8 @@ pub struct Output {
     /// Simulated seconds between outputs (status line, snapshots), >= 0; 0 = none.
     /// Default: 0.
     pub interval: f64,
-    /// Write particle snapshots at every output (needs `interval > 0`). Default: false.
+    /// Write particle snapshots at every output and at the end of the run (needs
+    /// `interval > 0`). Default: false.
     pub snapshots: bool,
     /// Simulated seconds between probe records, >= 0; 0 = every step. Default: 0.
     pub probe_interval: f64,

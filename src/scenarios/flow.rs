@@ -13,8 +13,8 @@
 //! ([`crate::boundary`]); the summary reports the particle count ([`ParticleLedger`]).
 //!
 //! Outputs between steps (after the probes, before the open boundaries, so that the step's
-//! free-surface flags still match the particles): snapshots every `output.interval`
-//! ([`crate::output::vtk`]), checkpoints every `output.checkpoint_steps` steps or
+//! free-surface flags still match the particles): snapshots every `output.interval` and at
+//! the end ([`crate::output::vtk`]), checkpoints every `output.checkpoint_steps` steps or
 //! `output.checkpoint_minutes` minutes and at the end ([`crate::checkpoint`]). A SIGINT or
 //! SIGTERM on any rank stops every rank after the same step (a reduction each step), with a
 //! checkpoint. A tank or jet run can start from a checkpoint instead of the initial state;
@@ -178,6 +178,12 @@ fn save_checkpoint(
 /// 25 m/s in a tank whose water moves at centimetres per second).
 const DT_COLLAPSE_FRACTION: f64 = 1e-3;
 
+/// Whether simulated time `t` has reached the case's `end` (to 1e-12 of it: the last step is
+/// cut to land on `end`, and its sum of steps may fall short of it by rounding).
+fn reaches_the_end(t: f64, end: f64) -> bool {
+    t >= end * (1.0 - 1e-12)
+}
+
 /// The first owned fluid particle that left through a wall, and the wall.
 fn escaped(
     case: &Case,
@@ -320,7 +326,7 @@ pub fn run(
     let mut last_checkpoint_wall = Instant::now();
     let mut interrupted_by: Option<String> = None;
     let mut stopped_at_step_limit = false;
-    while state.t < time.end * (1.0 - 1e-12) {
+    while !reaches_the_end(state.t, time.end) {
         if controls
             .limits
             .max_steps
@@ -453,8 +459,15 @@ pub fn run(
                 phases.time("output", || drop_shape.record(comm, &particles, t));
             }
         }
-        if output.snapshots && t >= state.next_snapshot_time - 1e-15 {
-            state.next_snapshot_time = t + output.interval;
+        // On the schedule, and once more after the step that completes the run (its end
+        // state, unless the schedule has just written it). That last one leaves the schedule
+        // alone, so that a restart from the final checkpoint goes on writing at the times a
+        // run to the later end would have.
+        let scheduled = t >= state.next_snapshot_time - 1e-15;
+        if output.snapshots && (scheduled || reaches_the_end(t, time.end)) {
+            if scheduled {
+                state.next_snapshot_time = t + output.interval;
+            }
             let fields = SnapshotFields {
                 surface: projection.surface_flags(),
                 n0,
