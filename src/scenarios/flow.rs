@@ -29,7 +29,8 @@ use super::flow_probes::{
     analytic_pressure, probe_statistics, write_probe_csv, ProbeSeries, ProbeStatistics,
 };
 use super::step_failure::{
-    failure_at_step_end, injected_failure_step, with_probes_until_failure, StepEnd,
+    escaped, failure_at_step_end, injected_failure_step, with_probes_until_failure, StepEnd,
+    DT_COLLAPSE_FRACTION,
 };
 use crate::boundary::{OpenBoundaries, ParticleLedger};
 use crate::case::{Case, ProbeSampling};
@@ -173,39 +174,10 @@ fn save_checkpoint(
     Ok(path.display().to_string())
 }
 
-/// The fraction of `dt_max` below which a Courant-limited time step (eq. 28) counts as a
-/// blow-up: `kappa d0 / u_max < 1e-3 dt_max` (at d0 = 2.5 mm and dt_max = 2e-5 s, speeds above
-/// 25 m/s in a tank whose water moves at centimetres per second).
-const DT_COLLAPSE_FRACTION: f64 = 1e-3;
-
 /// Whether simulated time `t` has reached the case's `end` (to 1e-12 of it: the last step is
 /// cut to land on `end`, and its sum of steps may fall short of it by rounding).
 fn reaches_the_end(t: f64, end: f64) -> bool {
     t >= end * (1.0 - 1e-12)
-}
-
-/// The first owned fluid particle that left through a wall, and the wall.
-fn escaped(
-    case: &Case,
-    open: Option<&OpenBoundaries>,
-    particles: &Particles,
-    d0: f64,
-) -> Option<(usize, &'static str)> {
-    if let Some(open) = open {
-        return open
-            .outflow
-            .through_plate(particles)
-            .map(|i| (i, "the plate"));
-    }
-    let tank = case.geometry.as_tank()?;
-    let margin = 0.5 * d0;
-    (0..particles.n_owned)
-        .find(|&i| {
-            let r = particles.position[i];
-            particles.kind[i] == ParticleKind::Fluid
-                && (r.x < -margin || r.x > tank.length + margin || r.y < -margin)
-        })
-        .map(|i| (i, "a wall of the tank"))
 }
 
 /// Set (to anything): every particle starts on rank 0, for the balancing test.

@@ -3,14 +3,16 @@
 //! same message; a failure on one rank alone, whose peers never come to the check, aborts
 //! the job after `--peer-timeout` ([`Domain::any_failure`]). And the failure a test can
 //! inject on one rank (`CHLMPS_FAIL_AT`). A run stopped so keeps its probe history to the
-//! failure.
+//! failure. And two of the blow-ups it stops: a fluid particle through a wall, a time step
+//! collapsed.
 
 use super::flow::FlowFailure;
 use super::flow_probes::{write_probe_csv, ProbeSeries};
+use crate::boundary::OpenBoundaries;
 use crate::case::Case;
 use crate::domain::Domain;
 use crate::output::dump::write_dump;
-use crate::particles::Particles;
+use crate::particles::{ParticleKind, Particles};
 use std::path::Path;
 use std::time::Duration;
 
@@ -122,4 +124,33 @@ pub fn with_probes_until_failure(
         ),
     };
     FlowFailure::Diverged(format!("{message}; {kept}"))
+}
+
+/// The fraction of `dt_max` below which a Courant-limited time step (eq. 28) counts as a
+/// blow-up: `kappa d0 / u_max < 1e-3 dt_max` (at d0 = 2.5 mm and dt_max = 2e-5 s, speeds above
+/// 25 m/s in a tank whose water moves at centimetres per second).
+pub const DT_COLLAPSE_FRACTION: f64 = 1e-3;
+
+/// The first owned fluid particle that left through a wall, and the wall.
+pub fn escaped(
+    case: &Case,
+    open: Option<&OpenBoundaries>,
+    particles: &Particles,
+    d0: f64,
+) -> Option<(usize, &'static str)> {
+    if let Some(open) = open {
+        return open
+            .outflow
+            .through_plate(particles)
+            .map(|i| (i, "the plate"));
+    }
+    let tank = case.geometry.as_tank()?;
+    let margin = 0.5 * d0;
+    (0..particles.n_owned)
+        .find(|&i| {
+            let r = particles.position[i];
+            particles.kind[i] == ParticleKind::Fluid
+                && (r.x < -margin || r.x > tank.length + margin || r.y < -margin)
+        })
+        .map(|i| (i, "a wall of the tank"))
 }
