@@ -185,6 +185,22 @@ fn missing_case_file_gives_one_message_and_exit_2() {
     assert_one_message(&checked, &format!("{case}: "), &reason);
 }
 
+#[test]
+fn a_restart_of_a_case_without_checkpoints_gives_one_message_and_exit_2() {
+    let dir = scratch_dir("bad-restart-diffusion");
+    let out = dir.join("out");
+    let out_str = out.display().to_string();
+    let checkpoint = dir.join("checkpoint.bin").display().to_string();
+    let case = "cases/diffusion-L10.toml";
+    let args = ["run", case, "--out", &out_str, "--restart", &checkpoint];
+    let finished = mpirun(2, &args, LIMIT);
+    assert_eq!(finished.code, Some(2), "{}", finished.describe());
+    assert!(finished.survivors.is_empty(), "{}", finished.describe());
+    let needles = ["--restart applies to flow cases only", "write checkpoints"];
+    assert_one_message(&finished, &format!("{case}: "), &needles);
+    assert_no_output(&out);
+}
+
 /// `chlmps run cases/poisson.toml` on 2 ranks with extra PETSc options.
 fn poisson_with(tag: &str, options: &[&str]) -> (Finished, std::path::PathBuf) {
     let dir = scratch_dir(tag);

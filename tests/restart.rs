@@ -1,8 +1,9 @@
 //! Checkpoint and restart. With steps of exactly 2^-10 s (so that t adds up without
 //! rounding), a run of 2N steps against N steps, a checkpoint, and a restart for N more:
 //! - on the same rank count (2) the final particle states and probes.csv are identical,
-//!   byte for byte, for the tank at rest and for the jet (whose inflow releases rows in both
-//!   halves: the open-boundary state is in the checkpoint);
+//!   byte for byte, for the tank at rest, for the jet (whose inflow releases rows in both
+//!   halves: the open-boundary state is in the checkpoint), and for the dam break and the
+//!   elliptical drop, whose front.csv and drop.csv are too (their series are in it);
 //! - the 2-rank checkpoint resumed on 1 rank agrees within the solver tolerance (rtol 1e-12:
 //!   max |dp| / max |p| <= 1e-6, positions within 1e-9 m);
 //! - a checkpoint of another case is refused, naming both cases;
@@ -28,10 +29,10 @@ fn case_text(file: &str, steps: usize, every: usize) -> String {
     let text =
         std::fs::read_to_string(common::repo_root().join("cases").join(file)).expect("read case");
     let mut text = text.replace("d0 = 0.005", "d0 = 0.01");
-    for old in ["dt_max = 1e-4", "dt_max = 2e-4"] {
+    for old in ["dt_max = 1e-4", "dt_max = 2e-4", "dt_max = 1e-3"] {
         text = text.replace(old, &format!("dt_max = {DT}"));
     }
-    for old in ["end = 0.5 ", "end = 1.2 "] {
+    for old in ["end = 0.5 ", "end = 1.2 ", "end = 0.3 ", "end = 0.76 "] {
         text = text.replace(old, &format!("end = {} ", steps as f64 * DT));
     }
     text.replace("snapshots = true", "snapshots = false")
@@ -81,7 +82,9 @@ fn bitwise_restart(tag: &str, file: &str, n: usize) -> serde_json::Value {
         Some(&half.join("checkpoint.bin")),
         &[],
     ));
-    for name in ["final-state.csv", "probes.csv"] {
+    let recorded = ["front.csv", "drop.csv"].into_iter();
+    let written = recorded.filter(|name| full.join(name).exists());
+    for name in ["final-state.csv", "probes.csv"].into_iter().chain(written) {
         let (a, b) = (full.join(name), resumed.join(name));
         let (a, b) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
         assert!(
@@ -113,6 +116,22 @@ fn a_jet_restarted_on_the_same_rank_count_continues_bit_for_bit() {
     let ledger = &summary["results"]["open_boundaries"];
     assert!(ledger["released_rows"].as_u64().unwrap() >= 4, "{ledger}");
     assert_eq!(ledger["conserved"], true, "{ledger}");
+}
+
+#[test]
+fn a_dam_break_restarted_continues_its_front_series_bit_for_bit() {
+    // front.csv at the first step 2 ms or more after the last sample, every third step of
+    // 2^-10 s: 7 samples in 20 steps, 3 of them after the restart
+    let summary = bitwise_restart("restart-dambreak", "dambreak.toml", 10);
+    let figures = &summary["results"]["dam_break"];
+    assert_eq!(figures["samples"], 7, "{figures}");
+}
+
+#[test]
+fn an_elliptical_drop_restarted_continues_its_comparison_bit_for_bit() {
+    let summary = bitwise_restart("restart-drop", "elliptical-drop-coarse.toml", 10);
+    let figures = &summary["results"]["elliptical_drop"];
+    assert!(figures["samples"].as_u64().unwrap() >= 20, "{figures}");
 }
 
 /// `global id -> (kind, x, y, pressure)` of a final-state.csv.

@@ -5,7 +5,9 @@
 //! (gathered to rank 0, sorted by global id), t, the step count, the next probe, snapshot
 //! and dump times, the probe series so far (probes.csv is complete after a restart), the
 //! snapshot list of the PVD, the open-boundary state of a jet (the inflow's nominal row
-//! height, id counter, rows released, the particle ledger), the slab cuts of the
+//! height, id counter, rows released, the particle ledger), a dam break's front series or
+//! an elliptical drop's comparison so far (front.csv and drop.csv are complete after a
+//! restart, as probes.csv is), the slab cuts of the
 //! decomposition, and the run's counters for summary.json. The projection step keeps
 //! nothing else between steps: its buffers are refilled every step, and the KSP's initial
 //! guess is the particles' pressure. On another rank count the particles are redistributed
@@ -32,7 +34,7 @@ use std::sync::OnceLock;
 /// The first bytes of a checkpoint file.
 const MAGIC: &[u8; 8] = b"CHLMPSCK";
 /// The layout version of the file (bump it when [`FlowState`] changes).
-pub const FORMAT_VERSION: u64 = 3;
+pub const FORMAT_VERSION: u64 = 4;
 /// The checkpoint's file name in the output directory.
 pub const FILE_NAME: &str = "checkpoint.bin";
 

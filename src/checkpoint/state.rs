@@ -35,6 +35,10 @@ pub struct FlowState {
     /// `(time, file relative to the output directory)` of every snapshot so far (the PVD).
     pub snapshots: Vec<(f64, String)>,
     pub open_boundaries: Option<OpenBoundaryState>,
+    /// A dam break's front series or an elliptical drop's comparison so far, as the recorder
+    /// saves it (`DamBreakFront::saved`, `DropRecorder::saved`: columns of numbers); empty
+    /// for tanks and jets.
+    pub recorder: Vec<Vec<f64>>,
     /// The slab cuts of the decomposition and its imbalance right after the last balance.
     pub slab_cuts: Vec<f64>,
     pub settled_imbalance: f64,
@@ -92,6 +96,10 @@ impl FlowState {
                 e.usize(n);
             }
         }
+        e.usize(self.recorder.len());
+        for column in &self.recorder {
+            e.f64s(column);
+        }
         e.f64s(&self.slab_cuts);
         e.f64(self.settled_imbalance);
         let p = &self.particles;
@@ -148,6 +156,10 @@ impl FlowState {
         } else {
             None
         };
+        let mut recorder = Vec::new();
+        for _ in 0..d.usize()? {
+            recorder.push(d.f64s()?);
+        }
         let slab_cuts = d.f64s()?;
         let settled_imbalance = d.f64()?;
         let (x, y, u, v) = (d.f64s()?, d.f64s()?, d.f64s()?, d.f64s()?);
@@ -196,6 +208,7 @@ impl FlowState {
             probes,
             snapshots,
             open_boundaries,
+            recorder,
             slab_cuts,
             settled_imbalance,
             particles,
@@ -239,6 +252,7 @@ mod tests {
                 released: 40,
                 removed: 3,
             }),
+            recorder: vec![vec![0.002, 0.004], vec![1.0, 1.25]],
             slab_cuts: vec![0.3],
             settled_imbalance: 1.01,
             particles,

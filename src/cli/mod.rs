@@ -71,7 +71,7 @@ struct RunArgs {
     /// No progress lines; errors are still reported.
     #[arg(long)]
     quiet: bool,
-    /// Continue a tank or jet run from this checkpoint (DIR/checkpoint.bin of an earlier
+    /// Continue a flow run (tank, jet, dam break, elliptical drop) from this checkpoint (DIR/checkpoint.bin of an earlier
     /// run of the same case; only time.end, [output], [petsc] and the description may
     /// differ).
     #[arg(long, value_name = "CHECKPOINT")]

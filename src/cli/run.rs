@@ -103,7 +103,8 @@ fn read_restart(
     };
     if !restartable(case) {
         return Err(Failure::Input(format!(
-            "{}: --restart applies to tank and jet cases only",
+            "{}: --restart applies to flow cases only (tank, jet, dam-break and \
+             elliptical-drop geometries), which write checkpoints",
             args.case.display()
         )));
     }
@@ -253,11 +254,14 @@ fn to_json<T: serde::Serialize>(value: &T) -> Result<serde_json::Value, Failure>
         .map_err(|e| Failure::Io(format!("cannot serialise the results: {e}")))
 }
 
-/// Whether `--restart` can continue the case from a checkpoint: tanks and jets. A dam break
-/// or an elliptical drop records from t = 0 (its front or its exact-solution comparison) and
-/// is run whole.
+/// Whether `--restart` can continue the case from a checkpoint: the flow cases (tanks, jets,
+/// dam breaks, elliptical drops), which write checkpoints. The grid Poisson and diffusion
+/// cases have none.
 fn restartable(case: &Case) -> bool {
-    matches!(case.geometry, Geometry::Tank(_) | Geometry::Jet(_))
+    matches!(
+        case.geometry,
+        Geometry::Tank(_) | Geometry::Jet(_) | Geometry::DamBreak(_) | Geometry::EllipticalDrop(_)
+    )
 }
 
 fn run_scenario(
@@ -437,15 +441,9 @@ fn run_scenario(
                 solver: solver_summary(projection.solver(), &iterations, None)?,
                 results: to_json(&result)?,
                 interrupted: result.interrupted_by.as_ref().map(|signal| {
-                    let how_to_go_on = if restartable(case) {
-                        "continue with --restart"
-                    } else {
-                        "this case type cannot be continued (--restart applies to tank and jet \
-                         cases only): run it again"
-                    };
                     format!(
                         "interrupted by {signal} after step {} (t = {:.6e} s); checkpoint {}; \
-                         {how_to_go_on}",
+                         continue with --restart",
                         result.steps,
                         result.simulated_time,
                         result.checkpoint.as_deref().unwrap_or("-")

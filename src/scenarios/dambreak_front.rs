@@ -126,6 +126,29 @@ impl DamBreakFront {
             .push(contiguous_reach(wall_y, self.gap).map_or(0.0, |y| y + 0.5 * self.d0));
     }
 
+    /// The series so far, for a checkpoint: the times, the fronts and the heights.
+    pub fn saved(&self) -> Vec<Vec<f64>> {
+        vec![
+            self.times.clone(),
+            self.fronts.clone(),
+            self.heights.clone(),
+        ]
+    }
+
+    /// Continues the series `saved` ([`Self::saved`]) of the run a checkpoint was taken from.
+    pub fn restore(&mut self, saved: &[Vec<f64>]) -> Result<(), String> {
+        match saved {
+            [times, fronts, heights]
+                if fronts.len() == times.len() && heights.len() == times.len() =>
+            {
+                (self.times, self.fronts, self.heights) =
+                    (times.clone(), fronts.clone(), heights.clone());
+                Ok(())
+            }
+            _ => Err("the checkpoint holds no dam-break front series".into()),
+        }
+    }
+
     /// T = t sqrt(2 g/a).
     fn t_nondim(&self, time: f64) -> f64 {
         time * (2.0 * self.gravity / self.a).sqrt()

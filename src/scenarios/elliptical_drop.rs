@@ -200,6 +200,51 @@ impl DropRecorder {
         self.exact_states.push(state);
     }
 
+    /// The comparison so far, for a checkpoint: the initial moments (sum x^2, sum y^2 at
+    /// t = 0, which a restart cannot take from its particles), then per sample the time, the
+    /// run's semi-axes, the exact state and the pressure error, one column each.
+    pub fn saved(&self) -> Vec<Vec<f64>> {
+        let column = |f: &dyn Fn(usize) -> f64| (0..self.times.len()).map(f).collect();
+        vec![
+            vec![self.initial_moments.0, self.initial_moments.1],
+            self.times.clone(),
+            column(&|k| self.run_axes[k].0),
+            column(&|k| self.run_axes[k].1),
+            column(&|k| self.exact_states[k].a),
+            column(&|k| self.exact_states[k].b),
+            column(&|k| self.exact_states[k].rate),
+            self.pressure_errors.clone(),
+        ]
+    }
+
+    /// Continues the comparison `saved` ([`Self::saved`]) of the run a checkpoint was taken
+    /// from.
+    pub fn restore(&mut self, saved: &[Vec<f64>]) -> Result<(), String> {
+        let [moments, times, run_a, run_b, exact_a, exact_b, exact_rate, errors] = saved else {
+            return Err("the checkpoint holds no elliptical-drop comparison".into());
+        };
+        let n = times.len();
+        if moments.len() != 2
+            || [run_a, run_b, exact_a, exact_b, exact_rate, errors]
+                .iter()
+                .any(|column| column.len() != n)
+        {
+            return Err("the checkpoint's elliptical-drop comparison is malformed".into());
+        }
+        self.initial_moments = (moments[0], moments[1]);
+        self.times = times.clone();
+        self.run_axes = run_a.iter().copied().zip(run_b.iter().copied()).collect();
+        self.exact_states = (0..n)
+            .map(|k| DropState {
+                a: exact_a[k],
+                b: exact_b[k],
+                rate: exact_rate[k],
+            })
+            .collect();
+        self.pressure_errors = errors.clone();
+        Ok(())
+    }
+
     /// `drop.csv`: t, A0 t, a/R and b/R of the run and exact, the exact centre pressure, the
     /// pressure error (module doc).
     pub fn write_csv(&self, path: &Path) -> std::io::Result<()> {

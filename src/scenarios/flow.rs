@@ -1,5 +1,5 @@
-//! The time loop of the free-surface flow cases (tanks and jets): dt from eq. 28, projection
-//! steps, probes, the open boundaries of the jets, blow-up checks, progress.
+//! The time loop of the free-surface flow cases (tanks, jets, dam breaks, elliptical drops): dt
+//! from eq. 28, projection steps, probes, the jets' open boundaries, blow-up checks, progress.
 //!
 //! A run stops with [`FlowFailure`] (and a state dump) when a position, velocity or pressure
 //! becomes NaN or infinite, when a fluid particle leaves through a wall (a tank's: further
@@ -17,10 +17,9 @@
 //! the end ([`crate::output::vtk`]), checkpoints every `output.checkpoint_steps` steps or
 //! `output.checkpoint_minutes` minutes and at the end ([`crate::checkpoint`]). A SIGINT or
 //! SIGTERM on any rank stops every rank after the same step (a reduction each step), with a
-//! checkpoint. A tank or jet run can start from a checkpoint instead of the initial state;
-//! `chlmps run` refuses `--restart` for a dam break or an elliptical drop, whose recorders
-//! (the front series, the exact-solution comparison) start at t = 0 and are not in the
-//! checkpoint.
+//! checkpoint. Any of them can start from a checkpoint instead of the initial state; a dam
+//! break's front series and an elliptical drop's exact-solution comparison are in it, as the
+//! probe series are.
 
 use super::dambreak_front::{DamBreakFigures, DamBreakFront};
 use super::elliptical_drop::{DropFigures, DropRecorder};
@@ -174,6 +173,15 @@ fn save_checkpoint(
     Ok(path.display().to_string())
 }
 
+/// What a checkpoint keeps of a dam break's or an elliptical drop's recorder (nothing for
+/// tanks and jets).
+fn recorder_series(front: Option<&DamBreakFront>, drop: Option<&DropRecorder>) -> Vec<Vec<f64>> {
+    front
+        .map(DamBreakFront::saved)
+        .or_else(|| drop.map(DropRecorder::saved))
+        .unwrap_or_default()
+}
+
 /// Whether simulated time `t` has reached the case's `end` (to 1e-12 of it: the last step is
 /// cut to land on `end`, and its sum of steps may fall short of it by rounding).
 fn reaches_the_end(t: f64, end: f64) -> bool {
@@ -285,6 +293,16 @@ pub fn run(
     progress.resume();
     let mut front = DamBreakFront::for_case(case, d0, kernel.re);
     let mut drop_shape = DropRecorder::for_case(case, comm, &particles);
+    if restart.is_some() {
+        // the series recorded before the checkpoint (front.csv and drop.csv hold the whole run)
+        let saved = std::mem::take(&mut state.recorder);
+        let restored = match (front.as_mut(), drop_shape.as_mut()) {
+            (Some(front), _) => front.restore(&saved),
+            (_, Some(drop_shape)) => drop_shape.restore(&saved),
+            (None, None) => Ok(()),
+        };
+        restored.map_err(FlowFailure::Input)?;
+    }
     let mut meter = StepMeter::new(controls.limits.timed_steps);
     // Diagnostics: CHLMPS_DUMP_INTERVAL=<seconds> dumps the particles every so often.
     let dump_interval: Option<f64> = std::env::var("CHLMPS_DUMP_INTERVAL")
@@ -488,6 +506,7 @@ pub fn run(
                         >= 60.0 * output.checkpoint_minutes,
             );
         if stop || by_steps || by_time {
+            state.recorder = recorder_series(front.as_ref(), drop_shape.as_ref());
             let path = phases.time("output", || {
                 save_checkpoint(
                     comm,
@@ -515,6 +534,7 @@ pub fn run(
         && interrupted_by.is_none()
         && last_checkpoint.as_ref().is_none_or(|c| c.1 != state.step)
     {
+        state.recorder = recorder_series(front.as_ref(), drop_shape.as_ref());
         let path = save_checkpoint(
             comm,
             out_dir,
