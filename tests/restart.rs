@@ -72,7 +72,10 @@ fn full_and_half(
     (dir.join("full"), dir.join("half"), full)
 }
 
-fn bitwise_restart(tag: &str, file: &str, n: usize) -> serde_json::Value {
+/// Runs `file` for 2N steps in one go and for N, then restarts the N-step checkpoint for N
+/// more: the final state, probes.csv and each of `recorded` (front.csv, drop.csv) must be
+/// the same bytes.
+fn bitwise_restart(tag: &str, file: &str, n: usize, recorded: &[&str]) -> serde_json::Value {
     let (full, half, full_case) = full_and_half(tag, file, n, 2, &[]);
     let resumed = full.with_file_name("resumed");
     ok(run(
@@ -82,9 +85,7 @@ fn bitwise_restart(tag: &str, file: &str, n: usize) -> serde_json::Value {
         Some(&half.join("checkpoint.bin")),
         &[],
     ));
-    let recorded = ["front.csv", "drop.csv"].into_iter();
-    let written = recorded.filter(|name| full.join(name).exists());
-    for name in ["final-state.csv", "probes.csv"].into_iter().chain(written) {
+    for &name in ["final-state.csv", "probes.csv"].iter().chain(recorded) {
         let (a, b) = (full.join(name), resumed.join(name));
         let (a, b) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
         assert!(
@@ -106,13 +107,13 @@ fn bitwise_restart(tag: &str, file: &str, n: usize) -> serde_json::Value {
 
 #[test]
 fn a_tank_restarted_on_the_same_rank_count_continues_bit_for_bit() {
-    bitwise_restart("restart-tank", "hydrostatic.toml", 4);
+    bitwise_restart("restart-tank", "hydrostatic.toml", 4, &[]);
 }
 
 #[test]
 fn a_jet_restarted_on_the_same_rank_count_continues_bit_for_bit() {
     // a row is released every d0 / U = 7.6 ms, about 8 steps: twice in each half
-    let summary = bitwise_restart("restart-jet", "jet-coarse.toml", 20);
+    let summary = bitwise_restart("restart-jet", "jet-coarse.toml", 20, &[]);
     let ledger = &summary["results"]["open_boundaries"];
     assert!(ledger["released_rows"].as_u64().unwrap() >= 4, "{ledger}");
     assert_eq!(ledger["conserved"], true, "{ledger}");
@@ -122,16 +123,22 @@ fn a_jet_restarted_on_the_same_rank_count_continues_bit_for_bit() {
 fn a_dam_break_restarted_continues_its_front_series_bit_for_bit() {
     // front.csv at the first step 2 ms or more after the last sample, every third step of
     // 2^-10 s: 7 samples in 20 steps, 3 of them after the restart
-    let summary = bitwise_restart("restart-dambreak", "dambreak.toml", 10);
+    let summary = bitwise_restart("restart-dambreak", "dambreak.toml", 10, &["front.csv"]);
     let figures = &summary["results"]["dam_break"];
     assert_eq!(figures["samples"], 7, "{figures}");
 }
 
 #[test]
 fn an_elliptical_drop_restarted_continues_its_comparison_bit_for_bit() {
-    let summary = bitwise_restart("restart-drop", "elliptical-drop-coarse.toml", 10);
+    // a sample every step (no probe_interval): 20, 10 of them after the restart
+    let summary = bitwise_restart(
+        "restart-drop",
+        "elliptical-drop-coarse.toml",
+        10,
+        &["drop.csv"],
+    );
     let figures = &summary["results"]["elliptical_drop"];
-    assert!(figures["samples"].as_u64().unwrap() >= 20, "{figures}");
+    assert_eq!(figures["samples"], 20, "{figures}");
 }
 
 /// `global id -> (kind, x, y, pressure)` of a final-state.csv.

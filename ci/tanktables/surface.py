@@ -98,7 +98,7 @@ def jets_surface():
               "free-surface fluid particle and no wall or dummy particle (under the free "
               "surface), a wall or dummy particle (on the plate), neither (interior); at the "
               "snapshots nearest " + ", ".join(f"{t}" for t in TIMES[:-1])
-              + f" and {TIMES[-1]} s (Fig. 10's time) and averaged over the snapshots of "
+              + f" and {TIMES[-1]} s (Fig. 10's time) and averaged over the scheduled snapshots of "
               f"{WINDOW[0]}-{WINDOW[1]} s; sparse particles: fluid particles with fewer than "
               f"{SPARSE_BELOW} fluid neighbours and no wall or dummy particle within re "
               "(thrown off the jet), averaged the same way; steady p at C: summary.json's "

@@ -194,8 +194,8 @@ pub const START_ON_RANK_ZERO: &str = "CHLMPS_START_ON_RANK_ZERO";
 /// by global id (the 1-vs-N-ranks comparison reads it).
 pub const FINAL_STATE: &str = "CHLMPS_FINAL_STATE";
 
-/// Runs a tank, dam-break, jet or elliptical-drop case on `comm` (from t = 0, or for a tank
-/// or jet from `controls.restart`) and writes `probes.csv` (and a dam break's `front.csv`, a
+/// Runs a tank, dam-break, jet or elliptical-drop case on `comm` (from t = 0, or from
+/// `controls.restart`) and writes `probes.csv` (and a dam break's `front.csv`, a
 /// drop's `drop.csv`) into `out_dir` (rank 0);
 /// `controls.limits` may stop it after a number of steps.
 #[allow(clippy::too_many_arguments)]
@@ -496,7 +496,8 @@ pub fn run(
         // Every rank takes the same decision: the signal and the wall clock (rank 0's) go
         // through reductions.
         // (the flag is set after the signal number: read it first)
-        let stop = domain.any(controls.stop.requested());
+        // A signal in the step that completes the run stops nothing: the run is complete.
+        let stop = domain.any(controls.stop.requested()) && !reaches_the_end(t, time.end);
         let signal = domain.max(controls.stop.signal_number() as f64) as i32;
         let by_steps = output.checkpoint_steps > 0 && step as u64 % output.checkpoint_steps == 0;
         let by_time = output.checkpoint_minutes > 0.0
