@@ -34,7 +34,7 @@ use super::step_failure::{
 use crate::boundary::{OpenBoundaries, ParticleLedger};
 use crate::case::{Case, ProbeSampling};
 use crate::checkpoint::signals::StopRequest;
-use crate::checkpoint::{self, CaseIdentity, Checkpoint, FlowState, ProbeState};
+use crate::checkpoint::{self, CaseIdentity, Checkpoint, FlowState};
 use crate::domain::{Domain, DomainReport, MpiDomain, Start};
 use crate::fluid::{FluidModel, ProjectionStep, StepFailure};
 use crate::geometry::build_initial;
@@ -121,16 +121,6 @@ pub struct RunControls {
     /// `--peer-timeout`: how long a rank that has failed waits at the end of the step for
     /// the others before it aborts the job ([`Domain::any_failure`]).
     pub peer_patience: std::time::Duration,
-}
-
-impl ProbeSeries {
-    fn to_state(&self) -> ProbeState {
-        ProbeState {
-            times: self.times.clone(),
-            values: self.values.clone(),
-            analytic: self.analytic.clone(),
-        }
-    }
 }
 
 /// Gathers the state after a step to rank 0 and writes it there (collective).

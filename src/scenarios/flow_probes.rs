@@ -14,6 +14,7 @@
 
 use super::elliptical_drop::ExactDrop;
 use crate::case::{Case, Geometry, ProbeQuantity};
+use crate::checkpoint::ProbeState;
 use crate::particles::Vector;
 use serde::Serialize;
 use std::io::Write;
@@ -71,6 +72,15 @@ pub struct ProbeSeries {
 }
 
 impl ProbeSeries {
+    /// The series so far, for a checkpoint.
+    pub fn to_state(&self) -> ProbeState {
+        ProbeState {
+            times: self.times.clone(),
+            values: self.values.clone(),
+            analytic: self.analytic.clone(),
+        }
+    }
+
     /// Empty series for the probes of `case`, with an analytical column for every pressure
     /// probe that has one.
     pub fn new(case: &Case) -> ProbeSeries {
