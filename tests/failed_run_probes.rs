@@ -1,5 +1,6 @@
 //! A run stopped by a failure keeps its probe history to the failure in `probes.csv` (one row
-//! per step it completed), says so in its message, and writes no `summary.json`.
+//! per step it completed), and a dam break its front to the failure in `front.csv`; it says
+//! so in its message, and writes no `summary.json`.
 
 mod common;
 
@@ -49,5 +50,45 @@ fn a_failed_run_keeps_its_probes_up_to_the_failure() {
         (times[4] - 5e-3).abs() < 1e-12,
         "the last row is step 5's: {times:?}"
     );
+    assert!(!out.join("summary.json").exists(), "summary.json");
+}
+
+/// The times (first column) of a CSV file with a header.
+fn times_of(path: &std::path::Path) -> Vec<f64> {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    text.lines()
+        .skip(1)
+        .map(|line| line.split(',').next().unwrap().parse().expect("a time"))
+        .collect()
+}
+
+#[test]
+fn a_failed_dam_break_keeps_its_front_up_to_the_failure() {
+    let text = common::edited_case(
+        "dambreak.toml",
+        &[("dt_max = 1e-3", "dt_max = 0.0009765625")],
+    );
+    let dir = scratch_dir("failed-run-front");
+    let case = write_case(&dir, "case.toml", &text);
+    let out = dir.join("out");
+    let out_str = out.display().to_string();
+    let args = ["run", &case, "--out", &out_str, "--quiet"];
+    let finished = mpirun_with_env(1, &[("CHLMPS_FAIL_AT", "0:9")], &args, LIMIT);
+    assert_eq!(finished.code, Some(4), "{}", finished.describe());
+    let front = out.join("front.csv");
+    let said = format!("the front up to the failure in {}", front.display());
+    assert!(finished.stderr.contains(&said), "{}", finished.describe());
+    // front.csv is sampled with the probes (every 2 ms: steps 1, 4 and 7 of 2^-10 s), up to
+    // step 8, the last one completed
+    let (front_times, probe_times) = (times_of(&front), times_of(&out.join("probes.csv")));
+    assert_eq!(
+        front_times, probe_times,
+        "front.csv and probes.csv sample together"
+    );
+    let steps: Vec<i64> = front_times
+        .iter()
+        .map(|t| (t / 0.0009765625).round() as i64)
+        .collect();
+    assert_eq!(steps, [1, 4, 7], "{front_times:?}");
     assert!(!out.join("summary.json").exists(), "summary.json");
 }

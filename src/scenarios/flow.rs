@@ -28,8 +28,8 @@ use super::flow_probes::{
     analytic_pressure, probe_statistics, write_probe_csv, ProbeSeries, ProbeStatistics,
 };
 use super::step_failure::{
-    escaped, failure_at_step_end, injected_failure_step, with_probes_until_failure, StepEnd,
-    DT_COLLAPSE_FRACTION,
+    escaped, failure_at_step_end, injected_failure_step, with_probes_until_failure, Recorded,
+    StepEnd, DT_COLLAPSE_FRACTION,
 };
 use crate::boundary::{OpenBoundaries, ParticleLedger};
 use crate::case::{Case, ProbeSampling};
@@ -401,7 +401,12 @@ pub fn run(
         ) {
             let rank = comm.rank();
             return Err(with_probes_until_failure(
-                stop, rank, out_dir, case, &series,
+                stop,
+                rank,
+                out_dir,
+                case,
+                &series,
+                Recorded::of(front.as_ref(), drop_shape.as_ref()),
             ));
         }
         let t = t + dt;
@@ -479,7 +484,12 @@ pub fn run(
                     FlowFailure::Diverged(format!("step {step}, t = {t:.6e} s: {reason}"));
                 let rank = comm.rank();
                 return Err(with_probes_until_failure(
-                    failure, rank, out_dir, case, &series,
+                    failure,
+                    rank,
+                    out_dir,
+                    case,
+                    &series,
+                    Recorded::of(front.as_ref(), drop_shape.as_ref()),
                 ));
             }
         }

@@ -6,6 +6,8 @@
 //! failure. And two of the blow-ups it stops: a fluid particle through a wall, a time step
 //! collapsed.
 
+use super::dambreak_front::DamBreakFront;
+use super::elliptical_drop::DropRecorder;
 use super::flow::FlowFailure;
 use super::flow_probes::{write_probe_csv, ProbeSeries};
 use crate::boundary::OpenBoundaries;
@@ -98,16 +100,38 @@ pub fn failure_at_step_end(
     )))
 }
 
-/// A run stopped by a failure writes its probe history up to the failure to `probes.csv`
-/// (rank 0, which reports the failure), for its diagnosis: the pressure at a probe before a
-/// blow-up is what one wants to see. The directory still holds no `summary.json`, so it never
-/// reads as a finished result. The message says where the probes are, or why they are not.
+/// What a failed run keeps beside its probes: a dam break's front series, an elliptical
+/// drop's comparison (none for tanks and jets).
+#[derive(Clone, Copy)]
+pub enum Recorded<'a> {
+    Nothing,
+    Front(&'a DamBreakFront),
+    Drop(&'a DropRecorder),
+}
+
+impl<'a> Recorded<'a> {
+    pub fn of(front: Option<&'a DamBreakFront>, drop: Option<&'a DropRecorder>) -> Recorded<'a> {
+        match (front, drop) {
+            (Some(front), _) => Recorded::Front(front),
+            (None, Some(drop)) => Recorded::Drop(drop),
+            (None, None) => Recorded::Nothing,
+        }
+    }
+}
+
+/// A run stopped by a failure writes its probe history up to the failure to `probes.csv`,
+/// and a dam break's front or a drop's comparison to `front.csv` or `drop.csv` (rank 0,
+/// which reports the failure), for its diagnosis: the pressure at a probe, or the front,
+/// before a blow-up is what one wants to see. The directory still holds no `summary.json`,
+/// so it never reads as a finished result. The message says where they are, or why they are
+/// not.
 pub fn with_probes_until_failure(
     failure: FlowFailure,
     rank: i32,
     out_dir: &Path,
     case: &Case,
     series: &ProbeSeries,
+    recorded: Recorded,
 ) -> FlowFailure {
     let FlowFailure::Diverged(message) = failure else {
         return failure;
@@ -115,15 +139,32 @@ pub fn with_probes_until_failure(
     if rank != 0 {
         return FlowFailure::Diverged(message);
     }
-    let path = out_dir.join("probes.csv");
-    let kept = match write_probe_csv(&path, case, series) {
-        Ok(()) => format!("the probes up to the failure in {}", path.display()),
+    let kept = |what: &str, path: &Path, written: std::io::Result<()>| match written {
+        Ok(()) => format!("the {what} up to the failure in {}", path.display()),
         Err(error) => format!(
-            "the probes could not be written to {}: {error}",
+            "the {what} could not be written to {}: {error}",
             path.display()
         ),
     };
-    FlowFailure::Diverged(format!("{message}; {kept}"))
+    let path = out_dir.join("probes.csv");
+    let mut said = kept("probes", &path, write_probe_csv(&path, case, series));
+    let also = match recorded {
+        Recorded::Nothing => None,
+        Recorded::Front(front) => {
+            let path = out_dir.join("front.csv");
+            let written = front.write_csv(&path);
+            Some(("front", path, written))
+        }
+        Recorded::Drop(drop) => {
+            let path = out_dir.join("drop.csv");
+            let written = drop.write_csv(&path);
+            Some(("drop comparison", path, written))
+        }
+    };
+    if let Some((what, path, written)) = also {
+        said += &format!(", {}", kept(what, &path, written));
+    }
+    FlowFailure::Diverged(format!("{message}; {said}"))
 }
 
 /// The fraction of `dt_max` below which a Courant-limited time step (eq. 28) counts as a
