@@ -71,9 +71,9 @@ struct RunArgs {
     /// No progress lines; errors are still reported.
     #[arg(long)]
     quiet: bool,
-    /// Continue a flow run (tank, jet, dam break, elliptical drop) from this checkpoint (DIR/checkpoint.bin of an earlier
-    /// run of the same case; only time.end, [output], [petsc] and the description may
-    /// differ).
+    /// Continue a flow run (tank, jet, dam break, elliptical drop) from this checkpoint
+    /// (DIR/checkpoint.bin of an earlier run of the same case; only time.end, [output],
+    /// [petsc] and the description may differ).
     #[arg(long, value_name = "CHECKPOINT")]
     restart: Option<PathBuf>,
     /// Flow cases: stop after step N even before `time.end` (summary.json's status then

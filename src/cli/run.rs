@@ -101,7 +101,8 @@ fn read_restart(
     let Some(path) = &args.restart else {
         return Ok(None);
     };
-    if !restartable(case) {
+    // The flow cases write checkpoints; the grid Poisson and diffusion cases have none.
+    if !case.geometry.is_flow() {
         return Err(Failure::Input(format!(
             "{}: --restart applies to flow cases only (tank, jet, dam-break and \
              elliptical-drop geometries), which write checkpoints",
@@ -252,16 +253,6 @@ struct Outcome {
 fn to_json<T: serde::Serialize>(value: &T) -> Result<serde_json::Value, Failure> {
     serde_json::to_value(value)
         .map_err(|e| Failure::Io(format!("cannot serialise the results: {e}")))
-}
-
-/// Whether `--restart` can continue the case from a checkpoint: the flow cases (tanks, jets,
-/// dam breaks, elliptical drops), which write checkpoints. The grid Poisson and diffusion
-/// cases have none.
-fn restartable(case: &Case) -> bool {
-    matches!(
-        case.geometry,
-        Geometry::Tank(_) | Geometry::Jet(_) | Geometry::DamBreak(_) | Geometry::EllipticalDrop(_)
-    )
 }
 
 fn run_scenario(

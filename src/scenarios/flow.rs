@@ -163,15 +163,6 @@ fn save_checkpoint(
     Ok(path.display().to_string())
 }
 
-/// What a checkpoint keeps of a dam break's or an elliptical drop's recorder (nothing for
-/// tanks and jets).
-fn recorder_series(front: Option<&DamBreakFront>, drop: Option<&DropRecorder>) -> Vec<Vec<f64>> {
-    front
-        .map(DamBreakFront::saved)
-        .or_else(|| drop.map(DropRecorder::saved))
-        .unwrap_or_default()
-}
-
 /// Whether simulated time `t` has reached the case's `end` (to 1e-12 of it: the last step is
 /// cut to land on `end`, and its sum of steps may fall short of it by rounding).
 fn reaches_the_end(t: f64, end: f64) -> bool {
@@ -507,7 +498,7 @@ pub fn run(
                         >= 60.0 * output.checkpoint_minutes,
             );
         if stop || by_steps || by_time {
-            state.recorder = recorder_series(front.as_ref(), drop_shape.as_ref());
+            state.recorder = Recorded::of(front.as_ref(), drop_shape.as_ref()).saved();
             let path = phases.time("output", || {
                 save_checkpoint(
                     comm,
@@ -535,7 +526,7 @@ pub fn run(
         && interrupted_by.is_none()
         && last_checkpoint.as_ref().is_none_or(|c| c.1 != state.step)
     {
-        state.recorder = recorder_series(front.as_ref(), drop_shape.as_ref());
+        state.recorder = Recorded::of(front.as_ref(), drop_shape.as_ref()).saved();
         let path = save_checkpoint(
             comm,
             out_dir,
@@ -559,15 +550,11 @@ pub fn run(
     if comm.rank() == 0 {
         write_probe_csv(&out_dir.join("probes.csv"), case, &series)
             .map_err(|e| FlowFailure::Io(format!("cannot write probes.csv: {e}")))?;
-        if let Some(front) = &front {
-            front
-                .write_csv(&out_dir.join("front.csv"))
-                .map_err(|e| FlowFailure::Io(format!("cannot write front.csv: {e}")))?;
-        }
-        if let Some(drop_shape) = &drop_shape {
-            drop_shape
-                .write_csv(&out_dir.join("drop.csv"))
-                .map_err(|e| FlowFailure::Io(format!("cannot write drop.csv: {e}")))?;
+        let recorded = Recorded::of(front.as_ref(), drop_shape.as_ref());
+        if let Some((file, _)) = recorded.csv_file() {
+            recorded
+                .write_csv(&out_dir.join(file))
+                .map_err(|e| FlowFailure::Io(format!("cannot write {file}: {e}")))?;
         }
     }
     let probes = probe_statistics(case, &series, t);

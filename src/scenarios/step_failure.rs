@@ -100,8 +100,9 @@ pub fn failure_at_step_end(
     )))
 }
 
-/// What a failed run keeps beside its probes: a dam break's front series, an elliptical
-/// drop's comparison (none for tanks and jets).
+/// What a flow run records beside its probes, which a failed run keeps and a checkpoint
+/// holds: a dam break's front series, an elliptical drop's comparison (none for tanks and
+/// jets).
 #[derive(Clone, Copy)]
 pub enum Recorded<'a> {
     Nothing,
@@ -115,6 +116,34 @@ impl<'a> Recorded<'a> {
             (Some(front), _) => Recorded::Front(front),
             (None, Some(drop)) => Recorded::Drop(drop),
             (None, None) => Recorded::Nothing,
+        }
+    }
+
+    /// The recorder's file in the output directory (`front.csv`, `drop.csv`) and what it
+    /// holds, in words; `None` for nothing recorded.
+    pub fn csv_file(self) -> Option<(&'static str, &'static str)> {
+        match self {
+            Recorded::Nothing => None,
+            Recorded::Front(_) => Some(("front.csv", "front")),
+            Recorded::Drop(_) => Some(("drop.csv", "drop comparison")),
+        }
+    }
+
+    /// Writes the series so far to `path` (nothing for nothing recorded).
+    pub fn write_csv(self, path: &Path) -> std::io::Result<()> {
+        match self {
+            Recorded::Nothing => Ok(()),
+            Recorded::Front(front) => front.write_csv(path),
+            Recorded::Drop(drop) => drop.write_csv(path),
+        }
+    }
+
+    /// The series so far, for a checkpoint (empty for nothing recorded).
+    pub fn saved(self) -> Vec<Vec<f64>> {
+        match self {
+            Recorded::Nothing => Vec::new(),
+            Recorded::Front(front) => front.saved(),
+            Recorded::Drop(drop) => drop.saved(),
         }
     }
 }
@@ -148,21 +177,9 @@ pub fn with_probes_until_failure(
     };
     let path = out_dir.join("probes.csv");
     let mut said = kept("probes", &path, write_probe_csv(&path, case, series));
-    let also = match recorded {
-        Recorded::Nothing => None,
-        Recorded::Front(front) => {
-            let path = out_dir.join("front.csv");
-            let written = front.write_csv(&path);
-            Some(("front", path, written))
-        }
-        Recorded::Drop(drop) => {
-            let path = out_dir.join("drop.csv");
-            let written = drop.write_csv(&path);
-            Some(("drop comparison", path, written))
-        }
-    };
-    if let Some((what, path, written)) = also {
-        said += &format!(", {}", kept(what, &path, written));
+    if let Some((file, what)) = recorded.csv_file() {
+        let path = out_dir.join(file);
+        said += &format!(", {}", kept(what, &path, recorded.write_csv(&path)));
     }
     FlowFailure::Diverged(format!("{message}; {said}"))
 }
