@@ -4,10 +4,26 @@
 
 mod common;
 
-use common::{mpirun_with_env, scratch_dir, write_case};
+use common::{mpirun_with_env, scratch_dir, write_case, Finished};
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 const LIMIT: Duration = Duration::from_secs(300);
+
+/// Runs the case `text` on one rank (the failure is then seen by every rank at the step's
+/// end) with a failure injected in `step`; it must exit 4. Returns the run and its output
+/// directory.
+fn run_failing_in_step(tag: &str, text: &str, step: usize) -> (Finished, PathBuf) {
+    let dir = scratch_dir(tag);
+    let case = write_case(&dir, "case.toml", text);
+    let out = dir.join("out");
+    let out_str = out.display().to_string();
+    let args = ["run", &case, "--out", &out_str, "--quiet"];
+    let fail_at = format!("0:{step}");
+    let finished = mpirun_with_env(1, &[("CHLMPS_FAIL_AT", &fail_at)], &args, LIMIT);
+    assert_eq!(finished.code, Some(4), "{}", finished.describe());
+    (finished, out)
+}
 
 #[test]
 fn a_failed_run_keeps_its_probes_up_to_the_failure() {
@@ -18,14 +34,7 @@ fn a_failed_run_keeps_its_probes_up_to_the_failure() {
         .replacen("dt_max = 1e-4", "dt_max = 1e-3", 1)
         .replacen("snapshots = true", "snapshots = false", 1);
     assert!(text.contains("d0 = 0.01") && text.contains("dt_max = 1e-3"));
-    let dir = scratch_dir("failed-run-probes");
-    let case = write_case(&dir, "case.toml", &text);
-    let out = dir.join("out");
-    let out_str = out.display().to_string();
-    // One rank: the failure of step 6 is then seen by every rank at the step's end.
-    let args = ["run", &case, "--out", &out_str, "--quiet"];
-    let finished = mpirun_with_env(1, &[("CHLMPS_FAIL_AT", "0:6")], &args, LIMIT);
-    assert_eq!(finished.code, Some(4), "{}", finished.describe());
+    let (finished, out) = run_failing_in_step("failed-run-probes", &text, 6);
     let probes = out.join("probes.csv");
     assert!(
         finished.stderr.contains(&format!(
@@ -36,15 +45,12 @@ fn a_failed_run_keeps_its_probes_up_to_the_failure() {
         finished.describe()
     );
     let text = std::fs::read_to_string(&probes).expect("probes.csv of the failed run");
-    let mut lines = text.lines();
-    let header = lines.next().expect("a header");
+    let header = text.lines().next().expect("a header");
     assert!(
         header.starts_with("time,") && header.contains('A'),
         "{header}"
     );
-    let times: Vec<f64> = lines
-        .map(|line| line.split(',').next().unwrap().parse().expect("a time"))
-        .collect();
+    let times = times_of(&probes);
     assert_eq!(times.len(), 5, "steps 1-5 completed: {times:?}");
     assert!(
         (times[4] - 5e-3).abs() < 1e-12,
@@ -54,7 +60,7 @@ fn a_failed_run_keeps_its_probes_up_to_the_failure() {
 }
 
 /// The times (first column) of a CSV file with a header.
-fn times_of(path: &std::path::Path) -> Vec<f64> {
+fn times_of(path: &Path) -> Vec<f64> {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     text.lines()
         .skip(1)
@@ -68,13 +74,7 @@ fn a_failed_dam_break_keeps_its_front_up_to_the_failure() {
         "dambreak.toml",
         &[("dt_max = 1e-3", "dt_max = 0.0009765625")],
     );
-    let dir = scratch_dir("failed-run-front");
-    let case = write_case(&dir, "case.toml", &text);
-    let out = dir.join("out");
-    let out_str = out.display().to_string();
-    let args = ["run", &case, "--out", &out_str, "--quiet"];
-    let finished = mpirun_with_env(1, &[("CHLMPS_FAIL_AT", "0:9")], &args, LIMIT);
-    assert_eq!(finished.code, Some(4), "{}", finished.describe());
+    let (finished, out) = run_failing_in_step("failed-run-front", &text, 9);
     let front = out.join("front.csv");
     let said = format!("the front up to the failure in {}", front.display());
     assert!(finished.stderr.contains(&said), "{}", finished.describe());

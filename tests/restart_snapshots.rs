@@ -31,24 +31,25 @@ fn case_text(steps: usize) -> String {
     )
 }
 
-/// The `file` attributes of a PVD, in order.
-fn pvd_files(pvd: &Path) -> Vec<String> {
+/// The values of `attribute` in a PVD's entries, in order.
+fn pvd_attribute(pvd: &Path, attribute: &str) -> Vec<String> {
     let text = std::fs::read_to_string(pvd).expect("read the PVD");
-    text.split("file=\"")
+    text.split(&format!(" {attribute}=\""))
         .skip(1)
         .map(|rest| rest.split('"').next().expect("closing quote").to_string())
         .collect()
 }
 
+/// The `file` attributes of a PVD, in order.
+fn pvd_files(pvd: &Path) -> Vec<String> {
+    pvd_attribute(pvd, "file")
+}
+
 /// The `timestep` attributes of a PVD, in order.
 fn pvd_times(pvd: &Path) -> Vec<f64> {
-    let text = std::fs::read_to_string(pvd).expect("read the PVD");
-    text.split("timestep=\"")
-        .skip(1)
-        .map(|rest| {
-            let value = rest.split('"').next().expect("closing quote");
-            value.parse().expect("a timestep")
-        })
+    pvd_attribute(pvd, "timestep")
+        .iter()
+        .map(|value| value.parse().expect("a timestep"))
         .collect()
 }
 
