@@ -71,10 +71,15 @@ fn short_case(dir: &Path, name: &str, scheme: &str, disorder: bool) -> String {
 
 /// Runs `case` on `ranks` ranks into `dir/ranks-N` and returns that directory.
 fn run(case: &str, dir: &Path, ranks: usize, env: &[(&str, &str)]) -> PathBuf {
-    let out = dir.join(format!("ranks-{ranks}"));
+    run_into(case, &dir.join(format!("ranks-{ranks}")), ranks, env, &[])
+}
+
+/// Runs `case` on `ranks` ranks into `out` with the further `run` arguments `extra`.
+fn run_into(case: &str, out: &Path, ranks: usize, env: &[(&str, &str)], extra: &[&str]) -> PathBuf {
     let out_str = out.display().to_string();
     let mut args = vec!["run", "--quiet", case, "--out", &out_str];
     args.extend(PETSC);
+    args.extend(extra);
     let mut all_env = vec![("CHLMPS_FINAL_STATE", "1")];
     all_env.extend_from_slice(env);
     let finished: Finished = mpirun_with_env(ranks, &all_env, &args, LIMIT);
@@ -84,7 +89,7 @@ fn run(case: &str, dir: &Path, ranks: usize, env: &[(&str, &str)]) -> PathBuf {
         "{case} on {ranks} ranks: {}",
         finished.describe()
     );
-    out
+    out.to_path_buf()
 }
 
 fn final_state(dir: &Path) -> BTreeMap<u64, State> {
@@ -363,5 +368,62 @@ fn diffusion_agrees_node_by_node_on_one_two_and_three_ranks() {
             assert!(counts.iter().all(|&c| c > 0), "{report}");
             assert!(report["imbalance"].as_f64().unwrap() <= 1.1, "{report}");
         }
+    }
+}
+
+/// The cuts' axes in the tree's pre-order, as `summary.json` reports them.
+fn cut_axes(report: &Value) -> Vec<String> {
+    report["cuts"]
+        .as_array()
+        .unwrap_or_else(|| panic!("cuts in {report}"))
+        .iter()
+        .map(|cut| cut["axis"].as_str().expect("axis").to_string())
+        .collect()
+}
+
+/// §4.5's square lattice, L/D = 100 (101 x 101 nodes 0.01 apart, halo width re = 0.024), on
+/// 4 ranks (oversubscribed). Recursive coordinate bisection, the default, cuts it at x = 0.5
+/// and then each half at y = 0.5: 2 x 2 boxes. The box [0, 0.5) x [0, 0.5) (50 x 50 nodes)
+/// then receives 3 columns of 50 nodes from its right neighbour (x = 0.50, 0.51, 0.52, within
+/// 0.024 of its side), 3 rows of 50 from the one above, and the 8 nodes (0.50 + 0.01 i,
+/// 0.50 + 0.01 j) within 0.024 of its corner (i, j <= 2 but not both 2): 308 halo copies.
+/// Slabs (`--decomposition slabs`) cut four columns at x = 0.25, 0.5, 0.75, and the slab
+/// [0.25, 0.5) receives 2 columns from its left and 3 from its right, of 101 nodes: 505.
+/// Both give the one-rank phi at every node.
+#[test]
+fn bisection_cuts_a_square_both_ways_with_the_smaller_halo() {
+    let dir = scratch_dir("distribution-bisection");
+    let case = repo_root()
+        .join("cases/diffusion-L100.toml")
+        .display()
+        .to_string();
+    let nodes = 101 * 101;
+    let one = run(&case, &dir, 1, &[]);
+    let boxes = run_into(&case, &dir.join("bisection-4"), 4, &[], &[]);
+    let slabs = run_into(
+        &case,
+        &dir.join("slabs-4"),
+        4,
+        &[],
+        &["--decomposition", "slabs"],
+    );
+    for (many, decomposition, axes, halo) in [
+        (
+            &boxes,
+            "recursive coordinate bisection",
+            ["x", "y", "y"],
+            308,
+        ),
+        (&slabs, "slabs along x", ["x", "x", "x"], 505),
+    ] {
+        assert_same_state(&one, many, nodes);
+        let report = domain_report(many);
+        assert_eq!(report["decomposition"], decomposition, "{report}");
+        assert_eq!(cut_axes(&report), axes, "{report}");
+        let counts = per_rank(&report, "particles_per_rank");
+        assert_eq!(counts.iter().sum::<usize>(), nodes, "{report}");
+        assert!(report["imbalance"].as_f64().unwrap() <= 1.1, "{report}");
+        let halos = per_rank(&report, "halo_per_rank");
+        assert_eq!(halos.iter().max(), Some(&halo), "{report}");
     }
 }

@@ -7,11 +7,11 @@
 //! snapshot list of the PVD, the open-boundary state of a jet (the inflow's nominal row
 //! height, id counter, rows released, the particle ledger), a dam break's front series or
 //! an elliptical drop's comparison so far (front.csv and drop.csv are complete after a
-//! restart, as probes.csv is), the slab cuts of the
+//! restart, as probes.csv is), the cuts of the
 //! decomposition, and the run's counters for summary.json. The projection step keeps
 //! nothing else between steps: its buffers are refilled every step, and the KSP's initial
 //! guess is the particles' pressure. On another rank count the particles are redistributed
-//! in balanced slabs (the solves then agree to the solver tolerance, not bitwise).
+//! by a fresh balance (the solves then agree to the solver tolerance, not bitwise).
 //!
 //! The file ([`write`], [`read`]): the magic `CHLMPSCK`, the format version, the code's
 //! identity ([`BuildIdentity`]: the package version and a hash of the executable, so it
@@ -34,7 +34,7 @@ use std::sync::OnceLock;
 /// The first bytes of a checkpoint file.
 const MAGIC: &[u8; 8] = b"CHLMPSCK";
 /// The layout version of the file (bump it when [`FlowState`] changes).
-pub const FORMAT_VERSION: u64 = 4;
+pub const FORMAT_VERSION: u64 = 5;
 /// The checkpoint's file name in the output directory.
 pub const FILE_NAME: &str = "checkpoint.bin";
 

@@ -39,8 +39,9 @@ pub struct FlowState {
     /// saves it (`DamBreakFront::saved`, `DropRecorder::saved`: columns of numbers); empty
     /// for tanks and jets.
     pub recorder: Vec<Vec<f64>>,
-    /// The slab cuts of the decomposition and its imbalance right after the last balance.
-    pub slab_cuts: Vec<f64>,
+    /// The decomposition's cuts (`Bisection::encode`) and its imbalance right after the last
+    /// balance.
+    pub decomposition: Vec<f64>,
     pub settled_imbalance: f64,
     /// Every particle (owned, no halo), sorted by global id.
     pub particles: Particles,
@@ -100,7 +101,7 @@ impl FlowState {
         for column in &self.recorder {
             e.f64s(column);
         }
-        e.f64s(&self.slab_cuts);
+        e.f64s(&self.decomposition);
         e.f64(self.settled_imbalance);
         let p = &self.particles;
         let n = p.n_owned;
@@ -160,7 +161,7 @@ impl FlowState {
         for _ in 0..d.usize()? {
             recorder.push(d.f64s()?);
         }
-        let slab_cuts = d.f64s()?;
+        let decomposition = d.f64s()?;
         let settled_imbalance = d.f64()?;
         let (x, y, u, v) = (d.f64s()?, d.f64s()?, d.f64s()?, d.f64s()?);
         let (pressure, pnd, kinds, ids) = (d.f64s()?, d.f64s()?, d.bytes()?, d.u64s()?);
@@ -209,7 +210,7 @@ impl FlowState {
             snapshots,
             open_boundaries,
             recorder,
-            slab_cuts,
+            decomposition,
             settled_imbalance,
             particles,
         })
@@ -253,7 +254,7 @@ mod tests {
                 removed: 3,
             }),
             recorder: vec![vec![0.002, 0.004], vec![1.0, 1.25]],
-            slab_cuts: vec![0.3],
+            decomposition: vec![0.0, 0.3],
             settled_imbalance: 1.01,
             particles,
             ..FlowState::default()

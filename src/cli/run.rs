@@ -306,6 +306,7 @@ fn run_scenario(
                 phases,
                 &mut progress,
                 &mut iterations,
+                args.decomposition,
             )
             .map_err(|failure| match failure {
                 diffusion::DiffusionFailure::Petsc(error) => Failure::Petsc(error),
@@ -363,6 +364,7 @@ fn run_scenario(
                     timed_steps: args.timed_steps,
                 },
                 peer_patience: args.peer_timeout,
+                decomposition: args.decomposition,
             };
             let mut progress = Progress::new(show);
             let mut iterations = Vec::new();

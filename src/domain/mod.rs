@@ -3,14 +3,16 @@
 //! them, refreshed when a stage needs them, and global reductions; it never calls MPI.
 //!
 //! [`SingleRank`] is the decomposition of a one-rank run (no halo, reductions are the local
-//! values). [`MpiDomain`] splits the particles over the ranks of a communicator in slabs
-//! along x ([`slabs`]) and moves them with all-to-all messages ([`exchange`]); on one rank
+//! values). [`MpiDomain`] splits the particles over the ranks of a communicator by recursive
+//! coordinate bisection ([`bisection`], [`quantiles`]) and moves them with all-to-all messages ([`exchange`]); on one rank
 //! it does exactly what [`SingleRank`] does (and sorts the owned particles by global id).
 
+pub mod bisection;
 pub mod exchange;
 mod mpi_domain;
-pub mod slabs;
+pub mod quantiles;
 
+pub use bisection::{AxisRule, Bisection};
 pub use mpi_domain::{DomainReport, MpiDomain, Start};
 
 use crate::particles::{Particles, Vector};

@@ -1,33 +1,32 @@
-//! [`MpiDomain`]: the particles of a run split over the ranks of a communicator in slabs
-//! along x, balanced by particle count.
+//! [`MpiDomain`]: the particles of a run split over the ranks of a communicator by recursive
+//! coordinate bisection (or in slabs along x), balanced by particle count.
 //!
-//! Why slabs and not recursive coordinate bisection: the cases are long and shallow (the
-//! tank is 0.6 m by 0.1 m of water, the jet's plate is wide and thin), so cuts across the
-//! long axis give each rank a compact piece with a short interface, and on the few ranks a
-//! 2D run of a few thousand particles uses, the halo of a slab is no larger than that of a
-//! bisection box. Slabs need one quantile search over one coordinate and every rank's range
-//! is two numbers known to everybody, so the owner of a position and the ranks that need its
-//! halo copy are found without any search over a tree. If much wider rank counts or square
-//! domains come, bisection is the replacement; nothing outside this module would change.
+//! The tree of cuts ([`super::bisection`]) is known to every rank, so the owner of a position
+//! and the ranks that need its halo copy are found by a walk down the tree without a message.
+//! Bisection cuts a long, shallow domain (the tank is 0.6 m by 0.1 m of water, the jet's
+//! plate is wide and thin) across its long axis, as slabs do, until its pieces are about
+//! square, then both ways: on many ranks a rank's halo stays a thin rim around its box
+//! instead of a full column of the domain. On 2 ranks the two are the same single cut.
 //!
 //! Each step ([`Domain::migrate_and_build_halo`]):
 //! 1. particles that crossed a cut go to their new owner (one all-to-all);
 //! 2. the owned counts are gathered; if max/mean passes the threshold (1.1 by default, and
 //!    5 % worse than right after the last balance, so that a split that cannot be better,
-//!    whole lattice columns on few ranks, is not redone every step) the cuts move to the
-//!    global x quantiles of a gathered sample ([`super::slabs`]) and the particles migrate
-//!    again;
+//!    whole lattice columns on few ranks, is not redone every step) the tree is rebuilt from
+//!    the weighted quantiles of a gathered sample of positions ([`super::bisection`]) and the
+//!    particles migrate again;
 //! 3. the owned particles are sorted by global id, so the storage order (and with it every
 //!    neighbour sum) does not depend on the history of the migration;
-//! 4. every owned particle within `halo_width` (in x) of another rank's non-empty slab is
-//!    sent to it as a halo copy; copies arrive grouped by source rank, each group in the
+//! 4. every owned particle within `halo_width` of another rank's non-empty box is sent to it
+//!    as a halo copy; copies arrive grouped by source rank, each group in the
 //!    source's order. The refreshes resend the same list.
 
+use super::bisection::{AxisRule, Bisection, SplitReport};
 use super::exchange::{
     all_gather_counts, all_gather_varcount, exchange, exchange_particles, gather_to_root, pack_f64,
     pack_u64, unpack, Plan, RECORD_F64, RECORD_U64,
 };
-use super::slabs::{imbalance, quantile_cuts, regular_sample, Slabs};
+use super::quantiles::{imbalance, regular_sample};
 use super::{
     nearest_candidate, owned_sorted_by_id, Candidate, Domain, FailureReport, STRANDED_EXIT_CODE,
 };
@@ -42,7 +41,7 @@ use std::time::{Duration, Instant};
 /// How the particles are laid out before the first step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Start {
-    /// Balanced slabs from the start.
+    /// Balanced from the start.
     Balanced,
     /// Every particle on rank 0 (a test of the balancing: the first step must fix it).
     AllOnFirstRank,
@@ -55,16 +54,17 @@ const SAMPLE: usize = 4096;
 /// What the decomposition did over a run, for `summary.json`.
 #[derive(Clone, Debug, Serialize)]
 pub struct DomainReport {
-    /// `slabs along x`.
+    /// `recursive coordinate bisection` or `slabs along x`.
     pub decomposition: String,
     pub ranks: usize,
     /// Owned particles per rank at the end, and right after the initial layout.
     pub particles_per_rank: Vec<usize>,
     pub initial_particles_per_rank: Vec<usize>,
-    /// Halo copies per rank at the end.
+    /// Halo copies per rank in the last halo built (a jet's open boundaries drop the halo
+    /// at the end of a step, so the particles' own count would read 0 there).
     pub halo_per_rank: Vec<usize>,
-    /// The slab cuts at the end (m).
-    pub cuts: Vec<f64>,
+    /// The cuts at the end, in the tree's pre-order (axis, position in m).
+    pub cuts: Vec<SplitReport>,
     /// max/mean of the owned particles at the end.
     pub imbalance: f64,
     pub rebalance_threshold: f64,
@@ -79,13 +79,14 @@ pub struct DomainReport {
     pub halo_seconds: f64,
 }
 
-/// The slab decomposition over a communicator (see the module docs).
+/// The decomposition over a communicator (see the module docs).
 pub struct MpiDomain {
     comm: SimpleCommunicator,
     /// A communicator of its own for [`Domain::any_failure`], whose non-blocking reduction
     /// can then never be matched with a collective call of the particle exchange.
     failure_comm: SimpleCommunicator,
-    slabs: Slabs,
+    layout: Bisection,
+    rule: AxisRule,
     threshold: f64,
     /// Imbalance right after the last balance.
     settled: f64,
@@ -102,14 +103,15 @@ pub struct MpiDomain {
 }
 
 impl MpiDomain {
-    /// A decomposition over a duplicate of `comm` (its messages never meet PETSc's), with the
-    /// rebalance threshold max/mean = 1.1.
-    pub fn new(comm: &SimpleCommunicator) -> MpiDomain {
+    /// A decomposition over a duplicate of `comm` (its messages never meet PETSc's), whose
+    /// cuts follow `rule`, with the rebalance threshold max/mean = 1.1.
+    pub fn new(comm: &SimpleCommunicator, rule: AxisRule) -> MpiDomain {
         let size = comm.size() as usize;
         MpiDomain {
             comm: comm.duplicate(),
             failure_comm: comm.duplicate(),
-            slabs: Slabs::all_on_first(size),
+            layout: Bisection::all_on_first(size),
+            rule,
             threshold: 1.1,
             settled: 1.0,
             counts: vec![0; size],
@@ -140,18 +142,18 @@ impl MpiDomain {
     }
 
     /// Keeps this rank's share of `particles`, which every rank built identically (all owned,
-    /// no halo): its slab of balanced cuts computed from all of them (no message needed), or,
+    /// no halo): its box of balanced cuts computed from all of them (no message needed), or,
     /// under [`Start::AllOnFirstRank`], everything on rank 0. Collective.
     pub fn distribute(&mut self, particles: &mut Particles, start: Start) {
         let size = self.counts.len();
-        let slabs = match start {
+        let layout = match start {
             Start::Balanced => {
-                let xs: Vec<f64> = particles.owned().map(|i| particles.position[i].x).collect();
-                quantile_cuts(&xs, &vec![1; xs.len()], size)
+                let points = &particles.position[..particles.n_owned];
+                Bisection::balanced(points, &vec![1; points.len()], size, self.rule)
             }
-            Start::AllOnFirstRank => Slabs::all_on_first(size),
+            Start::AllOnFirstRank => Bisection::all_on_first(size),
         };
-        self.keep_slab(particles, slabs);
+        self.keep_share(particles, layout);
         self.settled = if start == Start::Balanced {
             imbalance(&self.counts)
         } else {
@@ -159,14 +161,14 @@ impl MpiDomain {
         };
     }
 
-    /// Takes `slabs` and keeps this rank's slab of `particles` (all owned, no halo, the same
-    /// on every rank), sorted by global id; the counts of every rank. Collective.
-    fn keep_slab(&mut self, particles: &mut Particles, slabs: Slabs) {
+    /// Takes `layout` and keeps this rank's share of `particles` (all owned, no halo, the
+    /// same on every rank), sorted by global id; the counts of every rank. Collective.
+    fn keep_share(&mut self, particles: &mut Particles, layout: Bisection) {
         let rank = self.rank();
-        self.slabs = slabs;
+        self.layout = layout;
         let keep: Vec<bool> = particles
             .owned()
-            .map(|i| self.slabs.owner(particles.position[i].x) == rank)
+            .map(|i| self.layout.owner(&particles.position[i]) == rank)
             .collect();
         particles.retain_owned(|i| keep[i]);
         sort_owned_by_id(particles);
@@ -175,26 +177,26 @@ impl MpiDomain {
         self.halo = Plan::empty(self.counts.len());
     }
 
-    /// The slab cuts and the imbalance right after the last balance (for a checkpoint).
+    /// The cuts ([`Bisection::encode`]) and the imbalance right after the last balance (for
+    /// a checkpoint).
     pub fn layout(&self) -> (Vec<f64>, f64) {
-        (self.slabs.cuts().to_vec(), self.settled)
+        (self.layout.encode(), self.settled)
     }
 
     /// Keeps this rank's share of `particles` (every rank holds all of them, as read from a
-    /// checkpoint) in the slabs of `cuts`, with `settled` the imbalance after the last
-    /// balance, so that a restart on the same rank count decomposes as the run did.
-    /// Collective.
-    pub fn resume(&mut self, particles: &mut Particles, cuts: &[f64], settled: f64) {
+    /// checkpoint) in `layout`, with `settled` the imbalance after the last balance, so that
+    /// a restart on the same rank count decomposes as the run did. Collective.
+    pub fn resume(&mut self, particles: &mut Particles, layout: Bisection, settled: f64) {
         assert_eq!(
-            cuts.len() + 1,
+            layout.ranks(),
             self.counts.len(),
-            "cuts for another rank count"
+            "a layout for another rank count"
         );
-        self.keep_slab(particles, Slabs::from_cuts(cuts.to_vec()));
+        self.keep_share(particles, layout);
         self.settled = settled;
     }
 
-    /// Sends the owned particles outside this rank's slab to their owners and appends the
+    /// Sends the owned particles outside this rank's box to their owners and appends the
     /// ones that arrive (halo dropped). Collective.
     fn migrate(&mut self, particles: &mut Particles) {
         particles.truncate_halo();
@@ -202,7 +204,7 @@ impl MpiDomain {
         let size = self.counts.len();
         let owner: Vec<usize> = particles
             .owned()
-            .map(|i| self.slabs.owner(particles.position[i].x))
+            .map(|i| self.layout.owner(&particles.position[i]))
             .collect();
         let mut order: Vec<usize> = particles.owned().filter(|&i| owner[i] != rank).collect();
         order.sort_by_key(|&i| owner[i]);
@@ -222,27 +224,34 @@ impl MpiDomain {
         }
     }
 
-    /// Moves the cuts to the global x quantiles of a sample of the owned particles.
-    /// Collective; every rank computes the same cuts from the same gathered sample.
+    /// Rebuilds the tree from the global weighted quantiles of a sample of the owned
+    /// particles' positions (each rank's, sorted by x, every k-th). Collective; every rank
+    /// computes the same tree from the same gathered sample.
     fn rebalance(&mut self, particles: &Particles) {
-        let mut xs: Vec<f64> = particles.owned().map(|i| particles.position[i].x).collect();
-        xs.sort_by(f64::total_cmp);
-        let (values, weights) = regular_sample(&xs, SAMPLE);
-        let values = all_gather_varcount(&self.comm, &values);
+        let mut points: Vec<Vector> = particles.position[..particles.n_owned].to_vec();
+        points.sort_by(|a, b| a.x.total_cmp(&b.x));
+        let (sample, weights) = regular_sample(&points, SAMPLE);
+        let coordinates: Vec<f64> = sample.iter().flat_map(|p| p.iter().copied()).collect();
+        let coordinates = all_gather_varcount(&self.comm, &coordinates);
         let weights = all_gather_varcount(&self.comm, &weights);
-        self.slabs = quantile_cuts(&values, &weights, self.counts.len());
+        let points: Vec<Vector> = coordinates
+            .chunks_exact(DIM)
+            .map(Vector::from_column_slice)
+            .collect();
+        self.layout = Bisection::balanced(&points, &weights, self.counts.len(), self.rule);
     }
 
-    /// Sends copies of the owned particles near other ranks' slabs. Collective.
+    /// Sends copies of the owned particles near other ranks' boxes. Collective.
     fn build_halo(&mut self, particles: &mut Particles, width: f64) {
         let rank = self.rank();
         let size = self.counts.len();
         let mut pairs: Vec<(usize, usize)> = Vec::new();
+        let mut near = Vec::new();
         for i in particles.owned() {
-            let x = particles.position[i].x;
-            let (first, last) = (self.slabs.owner(x - width), self.slabs.owner(x + width));
-            for r in first..=last.min(size - 1) {
-                if r != rank && self.counts[r] > 0 && self.slabs.reaches(r, x, width) {
+            self.layout
+                .ranks_near(&particles.position[i], width, &mut near);
+            for &r in &near {
+                if r != rank && self.counts[r] > 0 {
                     pairs.push((r, i));
                 }
             }
@@ -287,12 +296,12 @@ impl MpiDomain {
     pub fn report(&self, particles: &Particles) -> DomainReport {
         let max = |v: f64| self.max(v);
         DomainReport {
-            decomposition: "slabs along x".to_string(),
+            decomposition: self.rule.describe().to_string(),
             ranks: self.counts.len(),
             particles_per_rank: all_gather_counts(&self.comm, particles.n_owned),
             initial_particles_per_rank: self.initial_counts.clone(),
-            halo_per_rank: all_gather_counts(&self.comm, particles.n_halo()),
-            cuts: self.slabs.cuts().to_vec(),
+            halo_per_rank: all_gather_counts(&self.comm, self.halo.n_recv()),
+            cuts: self.layout.report(),
             imbalance: imbalance(&all_gather_counts(&self.comm, particles.n_owned)),
             rebalance_threshold: self.threshold,
             rebalances: self.rebalances,
@@ -485,7 +494,7 @@ impl Domain for MpiDomain {
     }
 
     fn owns_point(&self, point: &Vector) -> bool {
-        self.slabs.owner(point.x) == self.rank()
+        self.layout.owner(point) == self.rank()
     }
 
     fn nearest(&self, local: Option<Candidate>) -> Option<Candidate> {

@@ -20,8 +20,8 @@
 //!   unconditionally stable, so dt only sets how many steps the march takes.
 //!
 //! Distribution: the same decomposition as the flow cases ([`MpiDomain`]): every rank builds
-//! the lattice, keeps its slab along x (balanced by particle count) and receives halo copies
-//! within `re` of it (the lattice is static: one halo build serves the whole run). Owned
+//! the lattice, keeps its box (balanced by particle count; `--decomposition`) and receives
+//! halo copies within `re` of it (the lattice is static: one halo build serves the whole run). Owned
 //! unknowns get contiguous global rows after the rank's offset (exclusive scan), halo unknowns
 //! their owner's row; the Dirichlet values travel as the halo copies' `pressure`. The solution
 //! is written by rank 0 to `solution.csv` (every node, by global id: x, y, phi, the exact
@@ -29,7 +29,7 @@
 
 use super::diffusion_exact::square_phi;
 use crate::case::{Case, UnitSquareGeometry};
-use crate::domain::{Domain, DomainReport, MpiDomain, Start};
+use crate::domain::{AxisRule, Domain, DomainReport, MpiDomain, Start};
 use crate::kernel::Wendland;
 use crate::neighbours::{NeighbourList, NeighbourSearch};
 use crate::operators::corrective::{CorrectionCriteria, Corrector};
@@ -112,7 +112,7 @@ pub struct DiffusionResult {
     pub steady: Vec<SchemeRmse>,
     /// How often C_i fell back to the lattice value C0.
     pub corrective_fallbacks: usize,
-    /// The decomposition: particles and halo copies per rank, slab cuts.
+    /// The decomposition: particles and halo copies per rank, cuts.
     pub domain: DomainReport,
 }
 
@@ -260,6 +260,7 @@ pub fn run(
     phases: &mut PhaseTimes,
     progress: &mut Progress,
     iterations: &mut Vec<i32>,
+    decomposition: AxisRule,
 ) -> Result<(DiffusionResult, Solver), DiffusionFailure> {
     let DiffusionLattice {
         mut particles,
@@ -267,7 +268,7 @@ pub fn run(
         spacing,
     } = phases.time("setup", || build_lattice(geometry));
     let total_particles = particles.len();
-    let mut domain = MpiDomain::new(comm);
+    let mut domain = MpiDomain::new(comm, decomposition);
     let re = case.particles.re_over_d0 * spacing;
     phases.time("halo_and_migration", || {
         domain.distribute(&mut particles, Start::Balanced);

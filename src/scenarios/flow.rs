@@ -35,7 +35,7 @@ use crate::boundary::{OpenBoundaries, ParticleLedger};
 use crate::case::{Case, ProbeSampling};
 use crate::checkpoint::signals::StopRequest;
 use crate::checkpoint::{self, CaseIdentity, Checkpoint, FlowState};
-use crate::domain::{Domain, DomainReport, MpiDomain, Start};
+use crate::domain::{AxisRule, Bisection, Domain, DomainReport, MpiDomain, Start};
 use crate::fluid::{FluidModel, ProjectionStep, StepFailure};
 use crate::geometry::build_initial;
 use crate::output::dump::{write_dump, write_particles_csv};
@@ -121,6 +121,8 @@ pub struct RunControls {
     /// `--peer-timeout`: how long a rank that has failed waits at the end of the step for
     /// the others before it aborts the job ([`Domain::any_failure`]).
     pub peer_patience: std::time::Duration,
+    /// `--decomposition`: how the ranks' boxes are cut.
+    pub decomposition: AxisRule,
 }
 
 /// Gathers the state after a step to rank 0 and writes it there (collective).
@@ -140,13 +142,13 @@ fn save_checkpoint(
     let gathered = domain.gather_owned(particles);
     let path = out_dir.join(checkpoint::FILE_NAME);
     if let Some(all) = gathered {
-        let (slab_cuts, settled_imbalance) = domain.layout();
+        let (decomposition, settled_imbalance) = domain.layout();
         let state = FlowState {
             iterations: iterations.to_vec(),
             probes: series.to_state(),
             snapshots: scalars.snapshots.clone(),
             open_boundaries,
-            slab_cuts,
+            decomposition,
             settled_imbalance,
             particles: all,
             ..scalars.clone()
@@ -190,7 +192,7 @@ pub fn run(
     iterations: &mut Vec<i32>,
     controls: &mut RunControls,
 ) -> Result<(FlowResult, ProjectionStep), FlowFailure> {
-    let mut domain = MpiDomain::new(comm);
+    let mut domain = MpiDomain::new(comm, controls.decomposition);
     // From a checkpoint: where it came from and the rank count that wrote it.
     let (restart, mut particles, mut state) = match controls.restart.take() {
         None => {
@@ -205,20 +207,21 @@ pub fn run(
             (Some((path, checkpoint.ranks)), particles, state)
         }
     };
-    // Every rank built (or read) the same particles; each keeps its slab: a restart on the
-    // rank count of the checkpoint keeps its cuts. The imbalanced start is a hook for the
-    // balancing test only.
-    let same_layout = restart.as_ref().is_some_and(|&(_, ranks)| {
-        ranks == comm.size() as usize && state.slab_cuts.len() + 1 == ranks
-    });
+    // Every rank built (or read) the same particles; each keeps its share: a restart on the
+    // rank count of the checkpoint keeps its cuts (whatever `--decomposition` says; the next
+    // rebalance follows it). The imbalanced start is a hook for the balancing test only.
+    let kept_layout = restart
+        .as_ref()
+        .filter(|&&(_, ranks)| ranks == comm.size() as usize)
+        .and_then(|&(_, ranks)| Bisection::decode(ranks, &state.decomposition));
     let start = if std::env::var_os(START_ON_RANK_ZERO).is_some() {
         Start::AllOnFirstRank
     } else {
         Start::Balanced
     };
     phases.time("halo_and_migration", || {
-        if same_layout {
-            domain.resume(&mut particles, &state.slab_cuts, state.settled_imbalance);
+        if let Some(layout) = kept_layout {
+            domain.resume(&mut particles, layout, state.settled_imbalance);
         } else {
             domain.distribute(&mut particles, start);
         }

@@ -1,0 +1,458 @@
+//! Recursive coordinate bisection: the geometry of the decomposition (no MPI), unit-tested
+//! here.
+//!
+//! `P` ranks share the plane by a binary tree of axis-aligned cuts. A node holding the ranks
+//! `first .. first + count` (`count >= 2`) cuts its region along one axis at `at`: points
+//! whose coordinate is below `at` go to its first `count / 2` ranks, the others (`>= at`) to
+//! the rest. So every point has exactly one owner (NaN never compares `>=`: it goes to the
+//! first rank of every node, rank 0), each rank owns an axis-aligned box (outer sides at
+//! infinity), and a box may be empty (a cut at +inf, when a node's particles fit on fewer
+//! ranks). The tree's shape is fixed by `P`; its cuts are the state.
+//!
+//! Where the cuts go ([`Bisection::balanced`]): at the weighted quantile `(count / 2) / count`
+//! of a sample of the node's particles ([`super::quantiles::split_value`], whole lattice
+//! columns kept together), along the axis the [`AxisRule`] picks:
+//! - [`AxisRule::Longest`] (the default, `--decomposition bisection`): the axis along which
+//!   the node's sample extends farthest (x on a tie). A long tank or a wide plate is cut
+//!   across its long axis until its pieces are about square, then both ways, so a rank's
+//!   interface (its halo) shrinks like `sqrt(N / P)` rather than staying a full column;
+//! - [`AxisRule::AlongX`] (`--decomposition slabs`): always x, `P` slabs along x.
+//!
+//! On 2 ranks both are one cut along x at the median of the particles' x whenever the
+//! particles extend at least as far in x as in y, which every shipped case does.
+
+use super::quantiles::split_value;
+use crate::particles::{Vector, DIM};
+use serde::Serialize;
+
+/// How a node of the tree chooses the axis of its cut.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum AxisRule {
+    /// Recursive coordinate bisection: across the longest extent of the node's particles.
+    #[value(name = "bisection")]
+    Longest,
+    /// Slabs along x: every cut across x.
+    #[value(name = "slabs")]
+    AlongX,
+}
+
+impl AxisRule {
+    /// The name `summary.json` gives the decomposition.
+    pub fn describe(self) -> &'static str {
+        match self {
+            AxisRule::Longest => "recursive coordinate bisection",
+            AxisRule::AlongX => "slabs along x",
+        }
+    }
+}
+
+/// One cut of the tree: along `axis` (0 = x, 1 = y) at `at`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Split {
+    pub axis: usize,
+    pub at: f64,
+}
+
+/// A cut as `summary.json` shows it (an `at` of +inf, nothing beyond it, is `null`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SplitReport {
+    pub axis: &'static str,
+    pub at: f64,
+}
+
+/// The decomposition of `ranks` ranks as a tree of cuts (see the module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Bisection {
+    ranks: usize,
+    /// The `ranks - 1` cuts in pre-order: a node, then its first part's subtree, then its
+    /// second part's. A node holding `count` ranks at index `k` has its first part at `k + 1`
+    /// and its second at `k + count / 2`.
+    splits: Vec<Split>,
+    /// Each rank's box `[lo, hi)`, axis by axis.
+    boxes: Vec<(Vector, Vector)>,
+}
+
+impl Bisection {
+    /// Every particle on rank 0 (every cut along x at +inf): the state before the first
+    /// balance.
+    pub fn all_on_first(ranks: usize) -> Bisection {
+        let split = Split {
+            axis: 0,
+            at: f64::INFINITY,
+        };
+        Bisection::from_splits(ranks, vec![split; ranks.saturating_sub(1)])
+    }
+
+    /// The cuts that balance the weighted `points` over `ranks` ranks, each node cutting
+    /// along the axis `rule` picks. Every rank computes the same tree from the same sample.
+    pub fn balanced(points: &[Vector], weights: &[u64], ranks: usize, rule: AxisRule) -> Self {
+        let mut splits = Vec::with_capacity(ranks.saturating_sub(1));
+        let members: Vec<usize> = (0..points.len()).collect();
+        split_node(points, weights, members, ranks, rule, &mut splits);
+        Bisection::from_splits(ranks, splits)
+    }
+
+    fn from_splits(ranks: usize, splits: Vec<Split>) -> Bisection {
+        let ranks = ranks.max(1);
+        debug_assert_eq!(splits.len(), ranks - 1);
+        let whole = (
+            Vector::repeat(f64::NEG_INFINITY),
+            Vector::repeat(f64::INFINITY),
+        );
+        let mut boxes = vec![whole; ranks];
+        fill_boxes(&splits, 0, 0, ranks, whole, &mut boxes);
+        Bisection {
+            ranks,
+            splits,
+            boxes,
+        }
+    }
+
+    /// The cuts as numbers, `axis, at` for each in pre-order (a checkpoint's record).
+    pub fn encode(&self) -> Vec<f64> {
+        self.splits
+            .iter()
+            .flat_map(|s| [s.axis as f64, s.at])
+            .collect()
+    }
+
+    /// The tree of `ranks` ranks that [`Bisection::encode`] wrote, or `None` if `numbers`
+    /// are not one (another rank count, an axis out of range, a NaN cut).
+    pub fn decode(ranks: usize, numbers: &[f64]) -> Option<Bisection> {
+        if ranks == 0 || numbers.len() != 2 * (ranks - 1) {
+            return None;
+        }
+        let splits = numbers
+            .chunks_exact(2)
+            .map(|pair| {
+                let axis = (0..DIM).find(|&a| a as f64 == pair[0])?;
+                (!pair[1].is_nan()).then_some(Split { axis, at: pair[1] })
+            })
+            .collect::<Option<Vec<Split>>>()?;
+        Some(Bisection::from_splits(ranks, splits))
+    }
+
+    /// Number of ranks.
+    pub fn ranks(&self) -> usize {
+        self.ranks
+    }
+
+    /// The cuts for `summary.json`, in pre-order.
+    pub fn report(&self) -> Vec<SplitReport> {
+        self.splits
+            .iter()
+            .map(|s| SplitReport {
+                axis: ["x", "y", "z"][s.axis],
+                at: s.at,
+            })
+            .collect()
+    }
+
+    /// The rank that owns a particle at `point`.
+    pub fn owner(&self, point: &Vector) -> usize {
+        let (mut first, mut count, mut node) = (0, self.ranks, 0);
+        while count > 1 {
+            let left = count / 2;
+            let split = self.splits[node];
+            if point[split.axis] >= split.at {
+                node += left;
+                first += left;
+                count -= left;
+            } else {
+                node += 1;
+                count = left;
+            }
+        }
+        first
+    }
+
+    /// The ranks (ascending) whose non-empty box holds a point within `width` of `point`:
+    /// a particle there may be a neighbour of one of theirs and is sent to them as a halo
+    /// copy. Any box within reach counts, not only the adjacent ones, so a box thinner than
+    /// `width` still gets every copy it needs. `out` is cleared first.
+    pub fn ranks_near(&self, point: &Vector, width: f64, out: &mut Vec<usize>) {
+        out.clear();
+        self.collect_near(0, 0, self.ranks, point, width, out);
+    }
+
+    fn collect_near(
+        &self,
+        node: usize,
+        first: usize,
+        count: usize,
+        point: &Vector,
+        width: f64,
+        out: &mut Vec<usize>,
+    ) {
+        if count == 1 {
+            if self.box_reaches(first, point, width) {
+                out.push(first);
+            }
+            return;
+        }
+        let left = count / 2;
+        let split = self.splits[node];
+        let x = point[split.axis];
+        if x - width <= split.at {
+            self.collect_near(node + 1, first, left, point, width, out);
+        }
+        if x + width >= split.at {
+            self.collect_near(node + left, first + left, count - left, point, width, out);
+        }
+    }
+
+    /// Whether rank `r`'s box is non-empty and within `width` of `point`: within `width` on
+    /// every axis (the slabs' test, written as they had it), and, where the point lies off the
+    /// box on two axes or more, within `width` of its corner (Euclidean).
+    fn box_reaches(&self, r: usize, point: &Vector, width: f64) -> bool {
+        let (lo, hi) = &self.boxes[r];
+        let (mut off_axes, mut squared) = (0, 0.0);
+        for a in 0..DIM {
+            let inside = lo[a] < hi[a] && lo[a] <= point[a] + width && hi[a] >= point[a] - width;
+            if !inside {
+                return false;
+            }
+            let gap = (lo[a] - point[a]).max(point[a] - hi[a]);
+            if gap > 0.0 {
+                off_axes += 1;
+                squared += gap * gap;
+            }
+        }
+        off_axes < 2 || squared <= width * width
+    }
+}
+
+/// Appends the cuts of the node holding `count` ranks and the sample's `members` (pre-order).
+fn split_node(
+    points: &[Vector],
+    weights: &[u64],
+    members: Vec<usize>,
+    count: usize,
+    rule: AxisRule,
+    splits: &mut Vec<Split>,
+) {
+    if count < 2 {
+        return;
+    }
+    let left = count / 2;
+    let axis = match rule {
+        AxisRule::AlongX => 0,
+        AxisRule::Longest => longest_axis(points, &members),
+    };
+    let values: Vec<f64> = members.iter().map(|&i| points[i][axis]).collect();
+    let member_weights: Vec<u64> = members.iter().map(|&i| weights[i]).collect();
+    let total: u64 = member_weights.iter().sum();
+    let target = left as f64 * total as f64 / count as f64;
+    let at = split_value(&values, &member_weights, target);
+    splits.push(Split { axis, at });
+    // the owner's rule: `>= at` goes to the second part, anything else (NaN too) to the first
+    let (upper, lower): (Vec<usize>, Vec<usize>) =
+        members.into_iter().partition(|&i| points[i][axis] >= at);
+    split_node(points, weights, lower, left, rule, splits);
+    split_node(points, weights, upper, count - left, rule, splits);
+}
+
+/// The axis along which `members` of `points` extend farthest (finite coordinates only; the
+/// lowest axis on a tie or with no members).
+fn longest_axis(points: &[Vector], members: &[usize]) -> usize {
+    let extent = |a: usize| {
+        let finite = members
+            .iter()
+            .map(|&i| points[i][a])
+            .filter(|v| v.is_finite());
+        let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+        if hi >= lo {
+            hi - lo
+        } else {
+            0.0
+        }
+    };
+    let mut best = 0;
+    for a in 1..DIM {
+        if extent(a) > extent(best) {
+            best = a;
+        }
+    }
+    best
+}
+
+/// Sets the boxes of the ranks `first .. first + count` of the node at `node` with region
+/// `region` (a part's region is its parent's on the near side of the cut).
+fn fill_boxes(
+    splits: &[Split],
+    node: usize,
+    first: usize,
+    count: usize,
+    region: (Vector, Vector),
+    boxes: &mut [(Vector, Vector)],
+) {
+    if count == 1 {
+        boxes[first] = region;
+        return;
+    }
+    let left = count / 2;
+    let Split { axis, at } = splits[node];
+    let (mut lower, mut upper) = (region, region);
+    lower.1[axis] = region.1[axis].min(at);
+    upper.0[axis] = region.0[axis].max(at);
+    fill_boxes(splits, node + 1, first, left, lower, boxes);
+    fill_boxes(
+        splits,
+        node + left,
+        first + left,
+        count - left,
+        upper,
+        boxes,
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The nodes of an `nx` x `ny` lattice of spacing 1.
+    fn lattice(nx: usize, ny: usize) -> Vec<Vector> {
+        (0..nx * ny)
+            .map(|k| Vector::new((k % nx) as f64, (k / nx) as f64))
+            .collect()
+    }
+
+    fn counts(tree: &Bisection, points: &[Vector]) -> Vec<usize> {
+        let mut counts = vec![0; tree.ranks()];
+        for p in points {
+            counts[tree.owner(p)] += 1;
+        }
+        counts
+    }
+
+    fn balanced(points: &[Vector], ranks: usize, rule: AxisRule) -> Bisection {
+        Bisection::balanced(points, &vec![1; points.len()], ranks, rule)
+    }
+
+    #[test]
+    fn a_square_on_four_ranks_is_cut_both_ways() {
+        let points = lattice(20, 20);
+        let tree = balanced(&points, 4, AxisRule::Longest);
+        assert_eq!(counts(&tree, &points), [100; 4]);
+        let axes: Vec<&str> = tree.report().iter().map(|s| s.axis).collect();
+        assert_eq!(axes, ["x", "y", "y"]);
+        // 2 x 2 boxes: the corner ranks meet at (10, 10)
+        assert_eq!(tree.owner(&Vector::new(9.0, 9.0)), 0);
+        assert_eq!(tree.owner(&Vector::new(9.0, 10.0)), 1);
+        assert_eq!(tree.owner(&Vector::new(10.0, 9.0)), 2);
+        assert_eq!(tree.owner(&Vector::new(10.0, 10.0)), 3);
+        // slabs instead: four columns of 5
+        let slabs = balanced(&points, 4, AxisRule::AlongX);
+        assert_eq!(counts(&slabs, &points), [100; 4]);
+        assert!(slabs.report().iter().all(|s| s.axis == "x"));
+        assert_eq!(slabs.owner(&Vector::new(14.0, 0.0)), 2);
+    }
+
+    #[test]
+    fn a_long_tank_is_cut_across_its_length_first() {
+        let points = lattice(60, 20);
+        let tree = balanced(&points, 4, AxisRule::Longest);
+        assert_eq!(counts(&tree, &points), [300; 4]);
+        assert!(tree.report().iter().all(|s| s.axis == "x"), "{tree:?}");
+        assert_eq!(tree, balanced(&points, 4, AxisRule::AlongX));
+        // 8 ranks: the slabs of 15 x 20 are then cut along y
+        let eight = balanced(&points, 8, AxisRule::Longest);
+        assert_eq!(counts(&eight, &points), [150; 8]);
+        let axes: Vec<&str> = eight.report().iter().map(|s| s.axis).collect();
+        assert_eq!(axes, ["x", "x", "y", "y", "x", "y", "y"]);
+    }
+
+    #[test]
+    fn two_ranks_cut_at_the_median_of_x() {
+        let points = lattice(7, 3);
+        let tree = balanced(&points, 2, AxisRule::Longest);
+        // 21 points, target 10.5: the tie column x = 3 (3 points, 9..12) goes right
+        assert_eq!(tree.report(), [SplitReport { axis: "x", at: 3.0 }]);
+    }
+
+    #[test]
+    fn odd_rank_counts_and_every_point_one_owner() {
+        let points = lattice(30, 30);
+        for ranks in 1..=7 {
+            let tree = balanced(&points, ranks, AxisRule::Longest);
+            let c = counts(&tree, &points);
+            let (lo, hi) = (c.iter().min().unwrap(), c.iter().max().unwrap());
+            assert!(hi - lo <= 30, "{ranks} ranks: {c:?}");
+            for p in &points {
+                let r = tree.owner(p);
+                let (a, b) = &tree.boxes[r];
+                assert!((0..DIM).all(|k| a[k] <= p[k] && p[k] < b[k]), "{p} in {r}");
+            }
+        }
+        assert_eq!(tree_owner_of_nan(), 0);
+    }
+
+    fn tree_owner_of_nan() -> usize {
+        let tree = balanced(&lattice(8, 8), 4, AxisRule::Longest);
+        tree.owner(&Vector::new(f64::NAN, f64::NAN))
+    }
+
+    #[test]
+    fn all_on_first_and_empty_boxes() {
+        let tree = Bisection::all_on_first(3);
+        assert_eq!(tree.owner(&Vector::new(1e300, -1e300)), 0);
+        let mut near = Vec::new();
+        tree.ranks_near(&Vector::new(0.0, 0.0), 1e300, &mut near);
+        assert_eq!(near, [0], "empty boxes reach nothing");
+        // more ranks than distinct columns: some ranks own nothing, every point one owner
+        let points = vec![Vector::new(1.0, 1.0); 5];
+        let crowded = balanced(&points, 4, AxisRule::Longest);
+        assert_eq!(counts(&crowded, &points).iter().sum::<usize>(), 5);
+    }
+
+    #[test]
+    fn halo_ranks_are_exactly_the_boxes_within_reach() {
+        let points = lattice(40, 40);
+        let tree = balanced(&points, 6, AxisRule::Longest);
+        let mut near = Vec::new();
+        for (k, p) in points.iter().enumerate().step_by(7) {
+            let width = 1.0 + (k % 5) as f64;
+            tree.ranks_near(p, width, &mut near);
+            // by brute force: a rank is near if one of its lattice points is within width,
+            // or (off the lattice) its box is
+            let brute: Vec<usize> = (0..6).filter(|&r| tree.box_reaches(r, p, width)).collect();
+            assert_eq!(near, brute, "{p} width {width}");
+            assert!(near.contains(&tree.owner(p)));
+            for q in &points {
+                if (q - p).norm() <= width {
+                    assert!(near.contains(&tree.owner(q)), "{q} near {p} missed");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_corner_beyond_reach_is_left_out() {
+        let points = lattice(20, 20);
+        let tree = balanced(&points, 4, AxisRule::Longest);
+        let mut near = Vec::new();
+        // 0.8 off both cuts: within 1 of ranks 1 and 2 on one axis each, but 1.13 from the
+        // corner of rank 3
+        tree.ranks_near(&Vector::new(9.2, 9.2), 1.0, &mut near);
+        assert_eq!(near, [0, 1, 2]);
+        tree.ranks_near(&Vector::new(9.2, 9.2), 1.2, &mut near);
+        assert_eq!(near, [0, 1, 2, 3]);
+    }
+
+    #[test]
+    fn encode_and_decode() {
+        let tree = balanced(&lattice(30, 20), 5, AxisRule::Longest);
+        let numbers = tree.encode();
+        assert_eq!(Bisection::decode(5, &numbers), Some(tree));
+        assert_eq!(Bisection::decode(4, &numbers), None);
+        let mut bad = numbers.clone();
+        bad[0] = 2.0;
+        assert_eq!(Bisection::decode(5, &bad), None);
+        bad[0] = 0.0;
+        bad[1] = f64::NAN;
+        assert_eq!(Bisection::decode(5, &bad), None);
+        assert_eq!(Bisection::decode(1, &[]), Some(Bisection::all_on_first(1)));
+    }
+}
