@@ -73,13 +73,24 @@ fn full_and_half(
 }
 
 /// Runs `file` for 2N steps in one go and for N, then restarts the N-step checkpoint for N
-/// more: the final state, probes.csv and each of `recorded` (front.csv, drop.csv) must be
-/// the same bytes.
+/// more, all on 2 ranks: the final state, probes.csv and each of `recorded` (front.csv,
+/// drop.csv) must be the same bytes.
 fn bitwise_restart(tag: &str, file: &str, n: usize, recorded: &[&str]) -> serde_json::Value {
-    let (full, half, full_case) = full_and_half(tag, file, n, 2, &[]);
+    bitwise_restart_on(tag, file, n, 2, recorded)
+}
+
+/// [`bitwise_restart`] on `ranks` ranks.
+fn bitwise_restart_on(
+    tag: &str,
+    file: &str,
+    n: usize,
+    ranks: usize,
+    recorded: &[&str],
+) -> serde_json::Value {
+    let (full, half, full_case) = full_and_half(tag, file, n, ranks, &[]);
     let resumed = full.with_file_name("resumed");
     ok(run(
-        2,
+        ranks,
         &full_case,
         &resumed,
         Some(&half.join("checkpoint.bin")),
@@ -139,6 +150,31 @@ fn an_elliptical_drop_restarted_continues_its_comparison_bit_for_bit() {
     );
     let figures = &summary["results"]["elliptical_drop"];
     assert_eq!(figures["samples"], 20, "{figures}");
+}
+
+/// On 4 ranks (oversubscribed) the elliptical drop, a round domain, is cut by the default
+/// bisection into 2 x 2 boxes; the checkpoint keeps that tree (both axes), so the restart
+/// decomposes as the run did and continues bit for bit. (A restart that balanced afresh
+/// would cut the particles where they are at the checkpoint, not where they were at t = 0,
+/// and differ in the last digits.)
+#[test]
+fn a_restart_on_four_ranks_keeps_the_bisection_and_continues_bit_for_bit() {
+    let summary = bitwise_restart_on(
+        "restart-drop-four",
+        "elliptical-drop-coarse.toml",
+        10,
+        4,
+        &["drop.csv"],
+    );
+    let domain = &summary["results"]["domain"];
+    let axes: Vec<&str> = domain["cuts"]
+        .as_array()
+        .expect("cuts")
+        .iter()
+        .map(|cut| cut["axis"].as_str().expect("axis"))
+        .collect();
+    assert_eq!(axes, ["x", "y", "y"], "{domain}");
+    assert_eq!(domain["rebalances"], 0, "{domain}");
 }
 
 /// `global id -> (kind, x, y, pressure)` of a final-state.csv.

@@ -12,36 +12,56 @@
 //! Where the cuts go ([`Bisection::balanced`]): at the weighted quantile `(count / 2) / count`
 //! of a sample of the node's particles ([`super::quantiles::split_value`], whole lattice
 //! columns kept together), along the axis the [`AxisRule`] picks:
-//! - [`AxisRule::Longest`] (the default, `--decomposition bisection`): the axis along which
-//!   the node's sample extends farthest (x on a tie). A long tank or a wide plate is cut
-//!   across its long axis until its pieces are about square, then both ways, so a rank's
-//!   interface (its halo) shrinks like `sqrt(N / P)` rather than staying a full column;
-//! - [`AxisRule::AlongX`] (`--decomposition slabs`): always x, `P` slabs along x.
+//! - [`AxisRule::Bisection`] (the default, `--decomposition bisection`): across the node's
+//!   longest extent, as recursive coordinate bisection does, so that a long tank or a wide
+//!   plate is cut across its long axis until its pieces are about square, then both ways,
+//!   and a rank's halo shrinks like `sqrt(N / P)` instead of staying a full column of the
+//!   domain. Two refinements for particles that are not spread evenly: the extent leaves
+//!   out a tenth of the weight at either end ([`EXTENT_TRIM`]), so that the few wall
+//!   particles of the dam break's tank beside its column of water do not make the column
+//!   look wide; and another axis is taken instead when its cut has less than half as many
+//!   particles within the halo width ([`CROSSING_PREFERENCE`]: the particles the cut puts in
+//!   a halo) and balances about as well ([`BALANCE_SLACK`]), so that a jet's thin plate, which
+//!   a piece holding the plate and the inflow far above it would cut lengthwise, is cut
+//!   across;
+//! - [`AxisRule::Slabs`] (`--decomposition slabs`): always x, `P` slabs along x.
 //!
-//! On 2 ranks both are one cut along x at the median of the particles' x whenever the
-//! particles extend at least as far in x as in y, which every shipped case does.
+//! On 2 ranks both are the same cut along x at the median of the particles' x at t = 0 for
+//! every shipped case but the dam break, whose column of water (twice as high as wide) the
+//! bisection cuts across its height. (A rebalance later in a run may choose otherwise.)
 
-use super::quantiles::split_value;
+use super::quantiles::{split_value, trimmed_extent};
 use crate::particles::{Vector, DIM};
 use serde::Serialize;
 
 /// How a node of the tree chooses the axis of its cut.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum AxisRule {
-    /// Recursive coordinate bisection: across the longest extent of the node's particles.
+    /// Recursive coordinate bisection: each cut along the axis that balances and crosses
+    /// the fewest particles.
     #[value(name = "bisection")]
-    Longest,
+    Bisection,
     /// Slabs along x: every cut across x.
     #[value(name = "slabs")]
-    AlongX,
+    Slabs,
 }
+
+/// The fraction of a node's weight left out at either end of its extent along an axis.
+pub const EXTENT_TRIM: f64 = 0.1;
+/// Another axis than the longest is taken when its cut has fewer than this fraction of the
+/// longest's particles within the halo width of it...
+pub const CROSSING_PREFERENCE: f64 = 0.5;
+/// ...and leaves its first part off target by no more than the longest's cut does, or than
+/// this fraction of the node's weight (a lattice column of the part may make a cut miss by
+/// up to half the column).
+pub const BALANCE_SLACK: f64 = 0.05;
 
 impl AxisRule {
     /// The name `summary.json` gives the decomposition.
     pub fn describe(self) -> &'static str {
         match self {
-            AxisRule::Longest => "recursive coordinate bisection",
-            AxisRule::AlongX => "slabs along x",
+            AxisRule::Bisection => "recursive coordinate bisection",
+            AxisRule::Slabs => "slabs along x",
         }
     }
 }
@@ -84,11 +104,24 @@ impl Bisection {
     }
 
     /// The cuts that balance the weighted `points` over `ranks` ranks, each node cutting
-    /// along the axis `rule` picks. Every rank computes the same tree from the same sample.
-    pub fn balanced(points: &[Vector], weights: &[u64], ranks: usize, rule: AxisRule) -> Self {
+    /// along the axis `rule` picks, counting the particles within `band` (the halo width) of
+    /// a cut as the ones it crosses. Every rank computes the same tree from the same sample.
+    pub fn balanced(
+        points: &[Vector],
+        weights: &[u64],
+        ranks: usize,
+        rule: AxisRule,
+        band: f64,
+    ) -> Bisection {
         let mut splits = Vec::with_capacity(ranks.saturating_sub(1));
         let members: Vec<usize> = (0..points.len()).collect();
-        split_node(points, weights, members, ranks, rule, &mut splits);
+        let node = Node {
+            points,
+            weights,
+            rule,
+            band,
+        };
+        node.split(members, ranks, &mut splits);
         Bisection::from_splits(ranks, splits)
     }
 
@@ -222,60 +255,93 @@ impl Bisection {
     }
 }
 
-/// Appends the cuts of the node holding `count` ranks and the sample's `members` (pre-order).
-fn split_node(
-    points: &[Vector],
-    weights: &[u64],
-    members: Vec<usize>,
-    count: usize,
+/// What every node of the tree cuts from: the sample and the rule.
+struct Node<'a> {
+    points: &'a [Vector],
+    weights: &'a [u64],
     rule: AxisRule,
-    splits: &mut Vec<Split>,
-) {
-    if count < 2 {
-        return;
-    }
-    let left = count / 2;
-    let axis = match rule {
-        AxisRule::AlongX => 0,
-        AxisRule::Longest => longest_axis(points, &members),
-    };
-    let values: Vec<f64> = members.iter().map(|&i| points[i][axis]).collect();
-    let member_weights: Vec<u64> = members.iter().map(|&i| weights[i]).collect();
-    let total: u64 = member_weights.iter().sum();
-    let target = left as f64 * total as f64 / count as f64;
-    let at = split_value(&values, &member_weights, target);
-    splits.push(Split { axis, at });
-    // the owner's rule: `>= at` goes to the second part, anything else (NaN too) to the first
-    let (upper, lower): (Vec<usize>, Vec<usize>) =
-        members.into_iter().partition(|&i| points[i][axis] >= at);
-    split_node(points, weights, lower, left, rule, splits);
-    split_node(points, weights, upper, count - left, rule, splits);
+    band: f64,
 }
 
-/// The axis along which `members` of `points` extend farthest (finite coordinates only; the
-/// lowest axis on a tie or with no members).
-fn longest_axis(points: &[Vector], members: &[usize]) -> usize {
-    let extent = |a: usize| {
-        let finite = members
-            .iter()
-            .map(|&i| points[i][a])
-            .filter(|v| v.is_finite());
-        let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v), hi.max(v))
-        });
-        if hi >= lo {
-            hi - lo
-        } else {
-            0.0
+impl Node<'_> {
+    /// Appends the cut of the node holding `count` ranks and the sample's `members`, then
+    /// those of its two parts (pre-order).
+    fn split(&self, members: Vec<usize>, count: usize, splits: &mut Vec<Split>) {
+        if count < 2 {
+            return;
         }
-    };
-    let mut best = 0;
-    for a in 1..DIM {
-        if extent(a) > extent(best) {
-            best = a;
-        }
+        let left = count / 2;
+        let axes = match self.rule {
+            AxisRule::Slabs => 0..1,
+            AxisRule::Bisection => 0..DIM,
+        };
+        let weights: Vec<u64> = members.iter().map(|&i| self.weights[i]).collect();
+        let total: u64 = weights.iter().sum();
+        let target = left as f64 * total as f64 / count as f64;
+        let cuts: Vec<AxisCut> = axes
+            .map(|axis| {
+                let values: Vec<f64> = members.iter().map(|&i| self.points[i][axis]).collect();
+                let at = split_value(&values, &weights, target);
+                let (mut upper, mut crossed) = (0u64, 0u64);
+                for (&v, &w) in values.iter().zip(&weights) {
+                    if v >= at {
+                        upper += w;
+                    }
+                    if (v - at).abs() <= self.band {
+                        crossed += w;
+                    }
+                }
+                AxisCut {
+                    split: Split { axis, at },
+                    extent: trimmed_extent(&values, &weights, EXTENT_TRIM),
+                    off_target: ((total - upper) as f64 - target).abs(),
+                    crossed,
+                }
+            })
+            .collect();
+        let split = choose(&cuts, BALANCE_SLACK * total as f64);
+        splits.push(split);
+        // the owner's rule: `>= at` goes to the second part, anything else (NaN too) to the
+        // first
+        let (upper, lower): (Vec<usize>, Vec<usize>) = members
+            .into_iter()
+            .partition(|&i| self.points[i][split.axis] >= split.at);
+        self.split(lower, left, splits);
+        self.split(upper, count - left, splits);
     }
-    best
+}
+
+/// A node's balanced cut along one axis, and what it is chosen by.
+struct AxisCut {
+    split: Split,
+    /// The node's trimmed extent along the axis.
+    extent: f64,
+    /// |weight left of the cut - target|.
+    off_target: f64,
+    /// The weight within the halo width of the cut.
+    crossed: u64,
+}
+
+/// The cut across the longest extent (the first on a tie), or the one of another axis that
+/// crosses the fewest particles if that is fewer than [`CROSSING_PREFERENCE`] of the
+/// longest's and balances within `slack` or as well (module docs).
+fn choose(cuts: &[AxisCut], slack: f64) -> Split {
+    let longest = cuts.iter().enumerate().fold(0, |best, (k, cut)| {
+        if cut.extent > cuts[best].extent {
+            k
+        } else {
+            best
+        }
+    });
+    let reference = &cuts[longest];
+    cuts.iter()
+        .filter(|cut| {
+            (cut.crossed as f64) < CROSSING_PREFERENCE * reference.crossed as f64
+                && cut.off_target <= reference.off_target.max(slack)
+        })
+        .min_by_key(|cut| cut.crossed)
+        .unwrap_or(reference)
+        .split
 }
 
 /// Sets the boxes of the ranks `first .. first + count` of the node at `node` with region
@@ -327,14 +393,15 @@ mod tests {
         counts
     }
 
+    /// Balanced with a band of 1.5 lattice spacings.
     fn balanced(points: &[Vector], ranks: usize, rule: AxisRule) -> Bisection {
-        Bisection::balanced(points, &vec![1; points.len()], ranks, rule)
+        Bisection::balanced(points, &vec![1; points.len()], ranks, rule, 1.5)
     }
 
     #[test]
     fn a_square_on_four_ranks_is_cut_both_ways() {
         let points = lattice(20, 20);
-        let tree = balanced(&points, 4, AxisRule::Longest);
+        let tree = balanced(&points, 4, AxisRule::Bisection);
         assert_eq!(counts(&tree, &points), [100; 4]);
         let axes: Vec<&str> = tree.report().iter().map(|s| s.axis).collect();
         assert_eq!(axes, ["x", "y", "y"]);
@@ -344,7 +411,7 @@ mod tests {
         assert_eq!(tree.owner(&Vector::new(10.0, 9.0)), 2);
         assert_eq!(tree.owner(&Vector::new(10.0, 10.0)), 3);
         // slabs instead: four columns of 5
-        let slabs = balanced(&points, 4, AxisRule::AlongX);
+        let slabs = balanced(&points, 4, AxisRule::Slabs);
         assert_eq!(counts(&slabs, &points), [100; 4]);
         assert!(slabs.report().iter().all(|s| s.axis == "x"));
         assert_eq!(slabs.owner(&Vector::new(14.0, 0.0)), 2);
@@ -353,21 +420,61 @@ mod tests {
     #[test]
     fn a_long_tank_is_cut_across_its_length_first() {
         let points = lattice(60, 20);
-        let tree = balanced(&points, 4, AxisRule::Longest);
+        let tree = balanced(&points, 4, AxisRule::Bisection);
         assert_eq!(counts(&tree, &points), [300; 4]);
         assert!(tree.report().iter().all(|s| s.axis == "x"), "{tree:?}");
-        assert_eq!(tree, balanced(&points, 4, AxisRule::AlongX));
+        assert_eq!(tree, balanced(&points, 4, AxisRule::Slabs));
         // 8 ranks: the slabs of 15 x 20 are then cut along y
-        let eight = balanced(&points, 8, AxisRule::Longest);
+        let eight = balanced(&points, 8, AxisRule::Bisection);
         assert_eq!(counts(&eight, &points), [150; 8]);
         let axes: Vec<&str> = eight.report().iter().map(|s| s.axis).collect();
         assert_eq!(axes, ["x", "x", "y", "y", "x", "y", "y"]);
     }
 
+    /// A dam break's start: a column of water 20 wide and 60 high on a wall row 200 long.
+    /// The wall stretches the extent along x even with a tenth of the weight trimmed at
+    /// either end (x from 2 to 99, y from -1 to 54), but the cut across x at the median
+    /// (x = 11) has the column's whole height within the band, 3 columns of 61, and the one
+    /// across y (y = 25: the wall row and 25 rows below it) 3 rows of 20, less than half as
+    /// many, and balances exactly: bisection cuts along y.
+    #[test]
+    fn a_column_beside_a_long_wall_is_cut_across_its_height() {
+        let mut points: Vec<Vector> = lattice(20, 60);
+        points.extend((0..200).map(|i| Vector::new(i as f64, -1.0)));
+        let tree = balanced(&points, 2, AxisRule::Bisection);
+        assert_eq!(
+            tree.report(),
+            [SplitReport {
+                axis: "y",
+                at: 25.0
+            }]
+        );
+        assert_eq!(counts(&tree, &points), [700, 700]);
+        let slabs = balanced(&points, 2, AxisRule::Slabs);
+        assert_eq!(
+            slabs.report(),
+            [SplitReport {
+                axis: "x",
+                at: 11.0
+            }]
+        );
+    }
+
+    /// A jet's start: a plate 3 rows thick and 200 long, and far above it (y = 100) an
+    /// inflow 20 wide. The piece holding the plate's left half and the inflow extends
+    /// farther in y, but its cut across y would run along the plate: across x it is.
+    #[test]
+    fn a_thin_plate_is_cut_across_its_length() {
+        let mut points: Vec<Vector> = lattice(200, 3);
+        points.extend(lattice(20, 4).iter().map(|p| p + Vector::new(90.0, 100.0)));
+        let tree = balanced(&points, 4, AxisRule::Bisection);
+        assert!(tree.report().iter().all(|s| s.axis == "x"), "{tree:?}");
+    }
+
     #[test]
     fn two_ranks_cut_at_the_median_of_x() {
         let points = lattice(7, 3);
-        let tree = balanced(&points, 2, AxisRule::Longest);
+        let tree = balanced(&points, 2, AxisRule::Bisection);
         // 21 points, target 10.5: the tie column x = 3 (3 points, 9..12) goes right
         assert_eq!(tree.report(), [SplitReport { axis: "x", at: 3.0 }]);
     }
@@ -376,7 +483,7 @@ mod tests {
     fn odd_rank_counts_and_every_point_one_owner() {
         let points = lattice(30, 30);
         for ranks in 1..=7 {
-            let tree = balanced(&points, ranks, AxisRule::Longest);
+            let tree = balanced(&points, ranks, AxisRule::Bisection);
             let c = counts(&tree, &points);
             let (lo, hi) = (c.iter().min().unwrap(), c.iter().max().unwrap());
             assert!(hi - lo <= 30, "{ranks} ranks: {c:?}");
@@ -390,7 +497,7 @@ mod tests {
     }
 
     fn tree_owner_of_nan() -> usize {
-        let tree = balanced(&lattice(8, 8), 4, AxisRule::Longest);
+        let tree = balanced(&lattice(8, 8), 4, AxisRule::Bisection);
         tree.owner(&Vector::new(f64::NAN, f64::NAN))
     }
 
@@ -403,14 +510,14 @@ mod tests {
         assert_eq!(near, [0], "empty boxes reach nothing");
         // more ranks than distinct columns: some ranks own nothing, every point one owner
         let points = vec![Vector::new(1.0, 1.0); 5];
-        let crowded = balanced(&points, 4, AxisRule::Longest);
+        let crowded = balanced(&points, 4, AxisRule::Bisection);
         assert_eq!(counts(&crowded, &points).iter().sum::<usize>(), 5);
     }
 
     #[test]
     fn halo_ranks_are_exactly_the_boxes_within_reach() {
         let points = lattice(40, 40);
-        let tree = balanced(&points, 6, AxisRule::Longest);
+        let tree = balanced(&points, 6, AxisRule::Bisection);
         let mut near = Vec::new();
         for (k, p) in points.iter().enumerate().step_by(7) {
             let width = 1.0 + (k % 5) as f64;
@@ -431,7 +538,7 @@ mod tests {
     #[test]
     fn a_corner_beyond_reach_is_left_out() {
         let points = lattice(20, 20);
-        let tree = balanced(&points, 4, AxisRule::Longest);
+        let tree = balanced(&points, 4, AxisRule::Bisection);
         let mut near = Vec::new();
         // 0.8 off both cuts: within 1 of ranks 1 and 2 on one axis each, but 1.13 from the
         // corner of rank 3
@@ -443,7 +550,7 @@ mod tests {
 
     #[test]
     fn encode_and_decode() {
-        let tree = balanced(&lattice(30, 20), 5, AxisRule::Longest);
+        let tree = balanced(&lattice(30, 20), 5, AxisRule::Bisection);
         let numbers = tree.encode();
         assert_eq!(Bisection::decode(5, &numbers), Some(tree));
         assert_eq!(Bisection::decode(4, &numbers), None);

@@ -87,6 +87,9 @@ pub struct MpiDomain {
     failure_comm: SimpleCommunicator,
     layout: Bisection,
     rule: AxisRule,
+    /// The halo width of the last layout or halo built: the band in which a cut's crossing
+    /// particles are counted ([`Bisection::balanced`]).
+    band: f64,
     threshold: f64,
     /// Imbalance right after the last balance.
     settled: f64,
@@ -112,6 +115,7 @@ impl MpiDomain {
             failure_comm: comm.duplicate(),
             layout: Bisection::all_on_first(size),
             rule,
+            band: 0.0,
             threshold: 1.1,
             settled: 1.0,
             counts: vec![0; size],
@@ -143,13 +147,16 @@ impl MpiDomain {
 
     /// Keeps this rank's share of `particles`, which every rank built identically (all owned,
     /// no halo): its box of balanced cuts computed from all of them (no message needed), or,
-    /// under [`Start::AllOnFirstRank`], everything on rank 0. Collective.
-    pub fn distribute(&mut self, particles: &mut Particles, start: Start) {
+    /// under [`Start::AllOnFirstRank`], everything on rank 0; `halo_width` is the halo the
+    /// run will build (the cuts keep it small). Collective.
+    pub fn distribute(&mut self, particles: &mut Particles, start: Start, halo_width: f64) {
         let size = self.counts.len();
+        self.band = halo_width;
         let layout = match start {
             Start::Balanced => {
                 let points = &particles.position[..particles.n_owned];
-                Bisection::balanced(points, &vec![1; points.len()], size, self.rule)
+                let weights = vec![1; points.len()];
+                Bisection::balanced(points, &weights, size, self.rule, self.band)
             }
             Start::AllOnFirstRank => Bisection::all_on_first(size),
         };
@@ -238,7 +245,8 @@ impl MpiDomain {
             .chunks_exact(DIM)
             .map(Vector::from_column_slice)
             .collect();
-        self.layout = Bisection::balanced(&points, &weights, self.counts.len(), self.rule);
+        self.layout =
+            Bisection::balanced(&points, &weights, self.counts.len(), self.rule, self.band);
     }
 
     /// Sends copies of the owned particles near other ranks' boxes. Collective.
@@ -325,6 +333,7 @@ impl Domain for MpiDomain {
     fn migrate_and_build_halo(&mut self, particles: &mut Particles, halo_width: f64) {
         let start = Instant::now();
         self.steps += 1;
+        self.band = halo_width;
         self.migrate(particles);
         self.counts = all_gather_counts(&self.comm, particles.n_owned);
         let now = imbalance(&self.counts);

@@ -25,17 +25,11 @@ pub fn regular_sample<T: Copy>(sorted: &[T], max_len: usize) -> (Vec<T>, Vec<u64
     (values, weights)
 }
 
-/// The cut that leaves about `target` of the weight of the sample `(values, weights)` (any
-/// order) on its left (values below the cut), as well as ties allow.
-///
-/// The tie group of equal values that holds the `target`-th unit is found; the cut goes at
-/// the group's value (the group goes right) or at the next distinct value (the group goes
-/// left), whichever leaves the weight left of the cut closer to `target`. Past the last value
-/// (or with no weight at all) the cut is +inf: everything goes left.
-pub fn split_value(values: &[f64], weights: &[u64], target: f64) -> f64 {
+/// The tie groups of equal values of the sample `(values, weights)` (any order), ascending:
+/// (value, weight before the group, weight through it); and the total weight.
+fn tie_groups(values: &[f64], weights: &[u64]) -> (Vec<(f64, u64, u64)>, u64) {
     let mut order: Vec<usize> = (0..values.len()).collect();
     order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
-    // tie groups: (value, cumulative weight before, cumulative weight through)
     let mut groups: Vec<(f64, u64, u64)> = Vec::new();
     let mut total = 0u64;
     for &i in &order {
@@ -46,6 +40,18 @@ pub fn split_value(values: &[f64], weights: &[u64], target: f64) -> f64 {
             _ => groups.push((values[i], before, total)),
         }
     }
+    (groups, total)
+}
+
+/// The cut that leaves about `target` of the weight of the sample `(values, weights)` (any
+/// order) on its left (values below the cut), as well as ties allow.
+///
+/// The tie group of equal values that holds the `target`-th unit is found; the cut goes at
+/// the group's value (the group goes right) or at the next distinct value (the group goes
+/// left), whichever leaves the weight left of the cut closer to `target`. Past the last value
+/// (or with no weight at all) the cut is +inf: everything goes left.
+pub fn split_value(values: &[f64], weights: &[u64], target: f64) -> f64 {
+    let (groups, total) = tie_groups(values, weights);
     if total == 0 {
         return f64::INFINITY;
     }
@@ -58,6 +64,25 @@ pub fn split_value(values: &[f64], weights: &[u64], target: f64) -> f64 {
         value
     } else {
         next
+    }
+}
+
+/// The weighted range of the sample `(values, weights)` between its quantiles `trim` and
+/// `1 - trim` (the value of the tie group holding each): its extent with a fraction `trim`
+/// of the weight left out at either end, so that a few values far out do not stretch it.
+/// 0 without weight.
+pub fn trimmed_extent(values: &[f64], weights: &[u64], trim: f64) -> f64 {
+    let (groups, total) = tie_groups(values, weights);
+    let quantile = |fraction: f64| {
+        let target = fraction * total as f64;
+        let g = groups.partition_point(|group| (group.2 as f64) < target);
+        groups
+            .get(g.min(groups.len().saturating_sub(1)))
+            .map(|group| group.0)
+    };
+    match (quantile(trim), quantile(1.0 - trim)) {
+        (Some(lo), Some(hi)) if total > 0 && hi > lo => hi - lo,
+        _ => 0.0,
     }
 }
 
@@ -106,6 +131,21 @@ mod tests {
         assert_eq!(split_value(&[1.0], &[0], 0.0), f64::INFINITY);
         // weights count: the heavy value holds the median
         assert_eq!(split_value(&[1.0, 2.0, 3.0], &[1, 10, 1], 6.0), 2.0);
+    }
+
+    #[test]
+    fn trimmed_extents() {
+        // 0..=99, a tenth off either end: from 9 (the 10th unit) to 89 (the 90th)
+        let values: Vec<f64> = (0..100).map(f64::from).collect();
+        assert_eq!(trimmed_extent(&values, &[1; 100], 0.1), 80.0);
+        assert_eq!(trimmed_extent(&values, &[1; 100], 0.0), 99.0);
+        // two far values of little weight do not stretch it
+        assert_eq!(
+            trimmed_extent(&[-1e3, 0.0, 1.0, 1e3], &[1, 50, 50, 1], 0.1),
+            1.0
+        );
+        assert_eq!(trimmed_extent(&[5.0, 5.0], &[1, 1], 0.1), 0.0);
+        assert_eq!(trimmed_extent(&[], &[], 0.1), 0.0);
     }
 
     #[test]

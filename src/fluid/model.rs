@@ -50,6 +50,17 @@ pub struct FluidModel {
 }
 
 impl FluidModel {
+    /// The skin of the halo beyond re: one d0, which holds every pair within re at r* while
+    /// each particle moves at most half of it in the explicit update ([`super::step`]).
+    pub fn halo_skin(&self) -> f64 {
+        self.d0
+    }
+
+    /// The width of the halo a step's neighbour searches need: re and the skin.
+    pub fn halo_width(&self) -> f64 {
+        self.kernel.re + self.halo_skin()
+    }
+
     /// The model of a validated flow case (tank or jet).
     pub fn from_case(case: &Case) -> FluidModel {
         let d0 = case.spacing().expect("validated: flow cases have d0");

@@ -150,8 +150,7 @@ impl ProjectionStep {
         // bounds the move by kappa d0 + dt^2 |g + viscous| (kappa = 0.2 as shipped), not by
         // d0 / 2 outright, so the largest move is measured and a step past the bound stops
         // the run (every rank alike, with 1 rank too, so that 1 and N ranks agree).
-        let halo_skin = self.model.d0;
-        let halo_width = self.model.kernel.re + halo_skin;
+        let (halo_skin, halo_width) = (self.model.halo_skin(), self.model.halo_width());
         phases.time("halo_and_migration", || {
             domain.migrate_and_build_halo(particles, halo_width)
         });

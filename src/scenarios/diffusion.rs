@@ -271,7 +271,7 @@ pub fn run(
     let mut domain = MpiDomain::new(comm, decomposition);
     let re = case.particles.re_over_d0 * spacing;
     phases.time("halo_and_migration", || {
-        domain.distribute(&mut particles, Start::Balanced);
+        domain.distribute(&mut particles, Start::Balanced, re);
         domain.migrate_and_build_halo(&mut particles, re);
     });
     let operators = phases.time("neighbours", || {

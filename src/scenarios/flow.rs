@@ -219,11 +219,12 @@ pub fn run(
     } else {
         Start::Balanced
     };
+    let model = FluidModel::from_case(case);
     phases.time("halo_and_migration", || {
         if let Some(layout) = kept_layout {
             domain.resume(&mut particles, layout, state.settled_imbalance);
         } else {
-            domain.distribute(&mut particles, start);
+            domain.distribute(&mut particles, start, model.halo_width());
         }
     });
     // Fits read halo copies, which must then be at the positions of the end of the step.
@@ -234,7 +235,6 @@ pub fn run(
                 ProbeSampling::KernelAverage | ProbeSampling::LinearFit
             )
         });
-    let model = FluidModel::from_case(case);
     let (d0, n0, kernel) = (model.d0, model.lattice.n0, model.kernel);
     let initial_count = domain.sum(particles.n_owned as f64).round() as usize;
     let mut open =
