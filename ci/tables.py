@@ -33,6 +33,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+from tanktables import decomposition as decomposition_table
 from tanktables import drop as drop_table
 from tanktables import impact as impact_tables
 from tanktables import jets as jet_tables
@@ -141,6 +142,7 @@ TABLES = {
     "jets-impact-seeds": impact_tables.jets_impact_seeds,
     "jets-surface": surface_tables.jets_surface,
     "drop": drop_table.drop,
+    "decomposition": decomposition_table.decomposition,
     # made last, from the README's other tables as they stand then (see main)
     "overview": overview_table.overview,
 }
