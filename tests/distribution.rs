@@ -10,7 +10,7 @@
 
 mod common;
 
-use common::{mpirun_with_env, read_summary, repo_root, scratch_dir, write_case, Finished};
+use common::{chlmps, mpirun_with_env, read_summary, repo_root, scratch_dir, write_case, Finished};
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -425,5 +425,48 @@ fn bisection_cuts_a_square_both_ways_with_the_smaller_halo() {
         assert!(report["imbalance"].as_f64().unwrap() <= 1.1, "{report}");
         let halos = per_rank(&report, "halo_per_rank");
         assert_eq!(halos.iter().max(), Some(&halo), "{report}");
+    }
+}
+
+/// The list `chlmps check` prints after `label: ` (`particles per rank: [..]`).
+fn printed_list(stdout: &str, label: &str) -> Vec<usize> {
+    let line = stdout
+        .lines()
+        .find_map(|line| line.trim().strip_prefix(label))
+        .unwrap_or_else(|| panic!("no `{label}` in\n{stdout}"));
+    line.trim_matches(|c| c == '[' || c == ']' || c == ' ')
+        .split(", ")
+        .map(|v| v.parse().expect("a count"))
+        .collect()
+}
+
+/// `chlmps check CASE --ranks N` counts, without MPI, what a run on N ranks does at its first
+/// halo build: each rank's particles and halo copies. A one-step run of the elliptical drop
+/// on 4 ranks (its halo at t = 0, the positions the census counts) and the diffusion lattice
+/// on 3 (static: its only halo) must report the same lists, exchanged through MPI.
+#[test]
+fn check_with_ranks_counts_what_a_run_exchanges() {
+    let dir = scratch_dir("distribution-census");
+    for (file, ranks, extra) in [
+        ("elliptical-drop-coarse.toml", 4, &["--max-steps", "1"][..]),
+        ("diffusion-L10.toml", 3, &[][..]),
+    ] {
+        let case = repo_root().join("cases").join(file).display().to_string();
+        let out = run_into(&case, &dir.join(file), ranks, &[], extra);
+        let report = domain_report(&out);
+        let n = ranks.to_string();
+        let check = chlmps(&["check", &case, "--ranks", &n], LIMIT);
+        assert_eq!(check.code, Some(0), "{}", check.describe());
+        for (label, key) in [
+            ("particles per rank: ", "particles_per_rank"),
+            ("halo copies per rank: ", "halo_per_rank"),
+        ] {
+            assert_eq!(
+                printed_list(&check.stdout, label),
+                per_rank(&report, key),
+                "{file} on {ranks} ranks: {report}"
+            );
+        }
+        assert!(per_rank(&report, "halo_per_rank").iter().all(|&h| h > 0));
     }
 }

@@ -3,6 +3,8 @@
 
 use super::Failure;
 use crate::case::{Case, Geometry, Probe, ProbeSampling};
+use crate::domain::{AxisRule, Bisection};
+use crate::fluid::FluidModel;
 use crate::geometry::InitialParticles;
 use crate::particles::{ParticleKind, Vector};
 use crate::scenarios::diffusion;
@@ -105,7 +107,54 @@ fn with_sampled_particles(
     lines
 }
 
-pub fn check(path: &Path) -> Result<(), Failure> {
+/// The lines of `--ranks`: how `points` (t = 0) split over `ranks` ranks with `rule`, the
+/// halo copies counted within `width`.
+fn decomposition_lines(points: &[Vector], ranks: usize, rule: AxisRule, width: f64) -> Vec<String> {
+    let tree = Bisection::balanced(points, &vec![1; points.len()], ranks, rule, width);
+    let (owned, halo) = tree.census(points, width);
+    let cuts: Vec<String> = tree
+        .report()
+        .iter()
+        .map(|cut| format!("{} {}", cut.axis, short(cut.at)))
+        .collect();
+    let range = |v: &[usize]| {
+        let (lo, hi) = (v.iter().min().unwrap_or(&0), v.iter().max().unwrap_or(&0));
+        format!("{lo}-{hi}")
+    };
+    let mean = points.len() as f64 / ranks as f64;
+    let worst = owned
+        .iter()
+        .zip(&halo)
+        .filter(|(&o, _)| o > 0)
+        .map(|(&o, &h)| h as f64 / o as f64)
+        .fold(0.0, f64::max);
+    vec![
+        format!(
+            "decomposition on {ranks} ranks at t = 0 ({}): cuts {}",
+            rule.describe(),
+            if cuts.is_empty() {
+                "none".to_string()
+            } else {
+                cuts.join(", ")
+            }
+        ),
+        format!(
+            "  particles per rank {} (max / mean {:.3}); halo copies per rank {} (within {} m), \
+             {} in all, at most {worst:.2} of a rank's own",
+            range(&owned),
+            owned.iter().max().map_or(1.0, |&m| m as f64 / mean),
+            range(&halo),
+            short(width),
+            halo.iter().sum::<usize>()
+        ),
+        format!("  particles per rank: {owned:?}"),
+        format!("  halo copies per rank: {halo:?}"),
+    ]
+}
+
+/// Validates the case at `path`, builds its initial state and prints a summary; with
+/// `ranks = Some((N, rule))` also the decomposition over N ranks.
+pub fn check(path: &Path, ranks: Option<(usize, AxisRule)>) -> Result<(), Failure> {
     let case = Case::load(path).map_err(|e| Failure::Input(e.to_string()))?;
     println!("{}: valid", path.display());
     for line in case.summary_lines() {
@@ -115,6 +164,9 @@ pub fn check(path: &Path) -> Result<(), Failure> {
         Geometry::GridPoisson(grid) => {
             let m = grid.cells as usize - 1;
             println!("  unknowns: {}", m * m);
+            if ranks.is_some() {
+                println!("  --ranks: a grid Poisson case has no particles; PETSc splits its rows");
+            }
         }
         Geometry::UnitSquare(square) => {
             let lattice = diffusion::build_lattice(square);
@@ -124,6 +176,13 @@ pub fn check(path: &Path) -> Result<(), Failure> {
                 lattice.particles.len(),
                 lattice.unknowns
             );
+            if let Some((n, rule)) = ranks {
+                // the diffusion's halo: re (the lattice is static, no skin)
+                let width = case.particles.re_over_d0 * lattice.spacing;
+                for line in decomposition_lines(&lattice.particles.position, n, rule, width) {
+                    println!("  {line}");
+                }
+            }
         }
         Geometry::Tank(_)
         | Geometry::Jet(_)
@@ -133,6 +192,13 @@ pub fn check(path: &Path) -> Result<(), Failure> {
             let lines = crate::geometry::summary::check_lines(&case, &initial);
             for line in with_sampled_particles(lines, &case, &initial) {
                 println!("  {line}");
+            }
+            if let Some((n, rule)) = ranks {
+                let width = FluidModel::from_case(&case).halo_width();
+                let points = &initial.particles.position;
+                for line in decomposition_lines(points, n, rule, width) {
+                    println!("  {line}");
+                }
             }
         }
     }

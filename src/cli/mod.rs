@@ -48,6 +48,13 @@ enum Command {
     Check {
         /// The case file (TOML).
         case: PathBuf,
+        /// Also print how the particles at t = 0 would be split over N ranks: the cuts, the
+        /// particles and the halo copies per rank (no MPI needed; for planning a run).
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=100000))]
+        ranks: Option<u32>,
+        /// The decomposition `--ranks` shows (as `run --decomposition`).
+        #[arg(long, value_enum, value_name = "HOW", default_value = "bisection")]
+        decomposition: crate::domain::AxisRule,
     },
     /// Print the operator accuracy report: method.md's lattice table and the error of each
     /// Laplacian on regular and perturbed clouds, inside and at a truncated edge.
@@ -239,7 +246,11 @@ pub fn main() -> i32 {
         return 2;
     }
     match cli.command {
-        Command::Check { case } => match check::check(&case) {
+        Command::Check {
+            case,
+            ranks,
+            decomposition,
+        } => match check::check(&case, ranks.map(|n| (n as usize, decomposition))) {
             Ok(()) => 0,
             Err(failure) => {
                 eprintln!("error: {failure}");

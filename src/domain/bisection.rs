@@ -170,6 +170,11 @@ impl Bisection {
         self.ranks
     }
 
+    /// Rank `r`'s box `[lo, hi)`, axis by axis (outer sides at infinity).
+    pub fn rank_box(&self, r: usize) -> (Vector, Vector) {
+        self.boxes[r]
+    }
+
     /// The cuts for `summary.json`, in pre-order.
     pub fn report(&self) -> Vec<SplitReport> {
         self.splits
@@ -197,6 +202,28 @@ impl Bisection {
             }
         }
         first
+    }
+
+    /// What each rank would own of `points`, and how many halo copies within `width` it
+    /// would receive: the copies [`super::MpiDomain`] sends (every point to every other
+    /// rank near it that owns a point), counted without a message (`chlmps check --ranks`).
+    pub fn census(&self, points: &[Vector], width: f64) -> (Vec<usize>, Vec<usize>) {
+        let owners: Vec<usize> = points.iter().map(|p| self.owner(p)).collect();
+        let mut owned = vec![0; self.ranks];
+        for &r in &owners {
+            owned[r] += 1;
+        }
+        let mut halo = vec![0; self.ranks];
+        let mut near = Vec::new();
+        for (p, &owner) in points.iter().zip(&owners) {
+            self.ranks_near(p, width, &mut near);
+            for &r in &near {
+                if r != owner && owned[r] > 0 {
+                    halo[r] += 1;
+                }
+            }
+        }
+        (owned, halo)
     }
 
     /// The ranks (ascending) whose non-empty box holds a point within `width` of `point`:
@@ -237,7 +264,7 @@ impl Bisection {
     /// Whether rank `r`'s box is non-empty and within `width` of `point`: within `width` on
     /// every axis (the slabs' test, written as they had it), and, where the point lies off the
     /// box on two axes or more, within `width` of its corner (Euclidean).
-    fn box_reaches(&self, r: usize, point: &Vector, width: f64) -> bool {
+    pub(super) fn box_reaches(&self, r: usize, point: &Vector, width: f64) -> bool {
         let (lo, hi) = &self.boxes[r];
         let (mut off_axes, mut squared) = (0, 0.0);
         for a in 0..DIM {
@@ -372,194 +399,4 @@ fn fill_boxes(
         upper,
         boxes,
     );
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The nodes of an `nx` x `ny` lattice of spacing 1.
-    fn lattice(nx: usize, ny: usize) -> Vec<Vector> {
-        (0..nx * ny)
-            .map(|k| Vector::new((k % nx) as f64, (k / nx) as f64))
-            .collect()
-    }
-
-    fn counts(tree: &Bisection, points: &[Vector]) -> Vec<usize> {
-        let mut counts = vec![0; tree.ranks()];
-        for p in points {
-            counts[tree.owner(p)] += 1;
-        }
-        counts
-    }
-
-    /// Balanced with a band of 1.5 lattice spacings.
-    fn balanced(points: &[Vector], ranks: usize, rule: AxisRule) -> Bisection {
-        Bisection::balanced(points, &vec![1; points.len()], ranks, rule, 1.5)
-    }
-
-    #[test]
-    fn a_square_on_four_ranks_is_cut_both_ways() {
-        let points = lattice(20, 20);
-        let tree = balanced(&points, 4, AxisRule::Bisection);
-        assert_eq!(counts(&tree, &points), [100; 4]);
-        let axes: Vec<&str> = tree.report().iter().map(|s| s.axis).collect();
-        assert_eq!(axes, ["x", "y", "y"]);
-        // 2 x 2 boxes: the corner ranks meet at (10, 10)
-        assert_eq!(tree.owner(&Vector::new(9.0, 9.0)), 0);
-        assert_eq!(tree.owner(&Vector::new(9.0, 10.0)), 1);
-        assert_eq!(tree.owner(&Vector::new(10.0, 9.0)), 2);
-        assert_eq!(tree.owner(&Vector::new(10.0, 10.0)), 3);
-        // slabs instead: four columns of 5
-        let slabs = balanced(&points, 4, AxisRule::Slabs);
-        assert_eq!(counts(&slabs, &points), [100; 4]);
-        assert!(slabs.report().iter().all(|s| s.axis == "x"));
-        assert_eq!(slabs.owner(&Vector::new(14.0, 0.0)), 2);
-    }
-
-    #[test]
-    fn a_long_tank_is_cut_across_its_length_first() {
-        let points = lattice(60, 20);
-        let tree = balanced(&points, 4, AxisRule::Bisection);
-        assert_eq!(counts(&tree, &points), [300; 4]);
-        assert!(tree.report().iter().all(|s| s.axis == "x"), "{tree:?}");
-        assert_eq!(tree, balanced(&points, 4, AxisRule::Slabs));
-        // 8 ranks: the slabs of 15 x 20 are then cut along y
-        let eight = balanced(&points, 8, AxisRule::Bisection);
-        assert_eq!(counts(&eight, &points), [150; 8]);
-        let axes: Vec<&str> = eight.report().iter().map(|s| s.axis).collect();
-        assert_eq!(axes, ["x", "x", "y", "y", "x", "y", "y"]);
-    }
-
-    /// A dam break's start: a column of water 20 wide and 60 high on a wall row 200 long.
-    /// The wall stretches the extent along x even with a tenth of the weight trimmed at
-    /// either end (x from 2 to 99, y from -1 to 54), but the cut across x at the median
-    /// (x = 11) has the column's whole height within the band, 3 columns of 61, and the one
-    /// across y (y = 25: the wall row and 25 rows below it) 3 rows of 20, less than half as
-    /// many, and balances exactly: bisection cuts along y.
-    #[test]
-    fn a_column_beside_a_long_wall_is_cut_across_its_height() {
-        let mut points: Vec<Vector> = lattice(20, 60);
-        points.extend((0..200).map(|i| Vector::new(i as f64, -1.0)));
-        let tree = balanced(&points, 2, AxisRule::Bisection);
-        assert_eq!(
-            tree.report(),
-            [SplitReport {
-                axis: "y",
-                at: 25.0
-            }]
-        );
-        assert_eq!(counts(&tree, &points), [700, 700]);
-        let slabs = balanced(&points, 2, AxisRule::Slabs);
-        assert_eq!(
-            slabs.report(),
-            [SplitReport {
-                axis: "x",
-                at: 11.0
-            }]
-        );
-    }
-
-    /// A jet's start: a plate 3 rows thick and 200 long, and far above it (y = 100) an
-    /// inflow 20 wide. The piece holding the plate's left half and the inflow extends
-    /// farther in y, but its cut across y would run along the plate: across x it is.
-    #[test]
-    fn a_thin_plate_is_cut_across_its_length() {
-        let mut points: Vec<Vector> = lattice(200, 3);
-        points.extend(lattice(20, 4).iter().map(|p| p + Vector::new(90.0, 100.0)));
-        let tree = balanced(&points, 4, AxisRule::Bisection);
-        assert!(tree.report().iter().all(|s| s.axis == "x"), "{tree:?}");
-    }
-
-    #[test]
-    fn two_ranks_cut_at_the_median_of_x() {
-        let points = lattice(7, 3);
-        let tree = balanced(&points, 2, AxisRule::Bisection);
-        // 21 points, target 10.5: the tie column x = 3 (3 points, 9..12) goes right
-        assert_eq!(tree.report(), [SplitReport { axis: "x", at: 3.0 }]);
-    }
-
-    #[test]
-    fn odd_rank_counts_and_every_point_one_owner() {
-        let points = lattice(30, 30);
-        for ranks in 1..=7 {
-            let tree = balanced(&points, ranks, AxisRule::Bisection);
-            let c = counts(&tree, &points);
-            let (lo, hi) = (c.iter().min().unwrap(), c.iter().max().unwrap());
-            assert!(hi - lo <= 30, "{ranks} ranks: {c:?}");
-            for p in &points {
-                let r = tree.owner(p);
-                let (a, b) = &tree.boxes[r];
-                assert!((0..DIM).all(|k| a[k] <= p[k] && p[k] < b[k]), "{p} in {r}");
-            }
-        }
-        assert_eq!(tree_owner_of_nan(), 0);
-    }
-
-    fn tree_owner_of_nan() -> usize {
-        let tree = balanced(&lattice(8, 8), 4, AxisRule::Bisection);
-        tree.owner(&Vector::new(f64::NAN, f64::NAN))
-    }
-
-    #[test]
-    fn all_on_first_and_empty_boxes() {
-        let tree = Bisection::all_on_first(3);
-        assert_eq!(tree.owner(&Vector::new(1e300, -1e300)), 0);
-        let mut near = Vec::new();
-        tree.ranks_near(&Vector::new(0.0, 0.0), 1e300, &mut near);
-        assert_eq!(near, [0], "empty boxes reach nothing");
-        // more ranks than distinct columns: some ranks own nothing, every point one owner
-        let points = vec![Vector::new(1.0, 1.0); 5];
-        let crowded = balanced(&points, 4, AxisRule::Bisection);
-        assert_eq!(counts(&crowded, &points).iter().sum::<usize>(), 5);
-    }
-
-    #[test]
-    fn halo_ranks_are_exactly_the_boxes_within_reach() {
-        let points = lattice(40, 40);
-        let tree = balanced(&points, 6, AxisRule::Bisection);
-        let mut near = Vec::new();
-        for (k, p) in points.iter().enumerate().step_by(7) {
-            let width = 1.0 + (k % 5) as f64;
-            tree.ranks_near(p, width, &mut near);
-            // by brute force: a rank is near if one of its lattice points is within width,
-            // or (off the lattice) its box is
-            let brute: Vec<usize> = (0..6).filter(|&r| tree.box_reaches(r, p, width)).collect();
-            assert_eq!(near, brute, "{p} width {width}");
-            assert!(near.contains(&tree.owner(p)));
-            for q in &points {
-                if (q - p).norm() <= width {
-                    assert!(near.contains(&tree.owner(q)), "{q} near {p} missed");
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn a_corner_beyond_reach_is_left_out() {
-        let points = lattice(20, 20);
-        let tree = balanced(&points, 4, AxisRule::Bisection);
-        let mut near = Vec::new();
-        // 0.8 off both cuts: within 1 of ranks 1 and 2 on one axis each, but 1.13 from the
-        // corner of rank 3
-        tree.ranks_near(&Vector::new(9.2, 9.2), 1.0, &mut near);
-        assert_eq!(near, [0, 1, 2]);
-        tree.ranks_near(&Vector::new(9.2, 9.2), 1.2, &mut near);
-        assert_eq!(near, [0, 1, 2, 3]);
-    }
-
-    #[test]
-    fn encode_and_decode() {
-        let tree = balanced(&lattice(30, 20), 5, AxisRule::Bisection);
-        let numbers = tree.encode();
-        assert_eq!(Bisection::decode(5, &numbers), Some(tree));
-        assert_eq!(Bisection::decode(4, &numbers), None);
-        let mut bad = numbers.clone();
-        bad[0] = 2.0;
-        assert_eq!(Bisection::decode(5, &bad), None);
-        bad[0] = 0.0;
-        bad[1] = f64::NAN;
-        assert_eq!(Bisection::decode(5, &bad), None);
-        assert_eq!(Bisection::decode(1, &[]), Some(Bisection::all_on_first(1)));
-    }
 }

@@ -11,6 +11,8 @@ pub mod bisection;
 pub mod exchange;
 mod mpi_domain;
 pub mod quantiles;
+#[cfg(test)]
+mod tests_bisection;
 
 pub use bisection::{AxisRule, Bisection};
 pub use mpi_domain::{DomainReport, MpiDomain, Start};
