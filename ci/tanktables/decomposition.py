@@ -1,5 +1,5 @@
 """The decomposition over ranks: recursive coordinate bisection against slabs along x
-(README "Architecture", `chlmps run --decomposition`).
+(README "Results", "The decomposition over ranks"; `chlmps run --decomposition`).
 
 Each configuration is a shipped case at a size where the halo matters (the dam break at
 d0 = a/224, 107 090 particles, bench's 10^5 size; the elliptical drop at R/d0 = 100, a square
@@ -147,7 +147,8 @@ def decomposition():
         "",
         f"{STEPS} steps from t = 0 of each case at the size named (the jet's from its state at "
         f"t = {JET_DEVELOPED} s, checkpointed on 1 rank), with `--decomposition "
-        f"bisection` (the default) or `slabs`, `{' '.join(PETSC)}`, on {', '.join(map(str, RANK_COUNTS))} "
+        f"bisection` (the default) or `slabs`, `{' '.join(PETSC)}`, on "
+        f"{', '.join(map(str, RANK_COUNTS))} "
         "ranks (oversubscribed on this machine's 2 cores: counts, not times); from summary.json's "
         "`domain` report at the last step: the cuts' axes in the tree's pre-order, max / mean "
         "owned particles, halo copies (within re + d0 of a rank's box) of the largest rank and of "

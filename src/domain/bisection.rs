@@ -10,35 +10,39 @@
 //! ranks). The tree's shape is fixed by `P`; its cuts are the state.
 //!
 //! Where the cuts go ([`Bisection::balanced`]): at the weighted quantile `(count / 2) / count`
-//! of a sample of the node's particles ([`super::quantiles::split_value`], whole lattice
-//! columns kept together), along the axis the [`AxisRule`] picks:
-//! - [`AxisRule::Bisection`] (the default, `--decomposition bisection`): across the node's
-//!   longest extent, as recursive coordinate bisection does, so that a long tank or a wide
-//!   plate is cut across its long axis until its pieces are about square, then both ways,
-//!   and a rank's halo shrinks like `sqrt(N / P)` instead of staying a full column of the
-//!   domain. Two refinements for particles that are not spread evenly: the extent leaves
+//! of a sample of the node's particles ([`super::quantiles::TieGroups::split`], whole
+//! lattice columns kept together), along the axis the [`AxisRule`] picks:
+//! - [`AxisRule::Bisection`] (the default, `--decomposition bisection`): of the axes whose
+//!   cut balances the node about as well as the best one does ([`BALANCE_SLACK`]), the one
+//!   of the longest extent, as recursive coordinate bisection does, so that a long tank or a
+//!   wide plate is cut across its long axis until its pieces are about square, then both
+//!   ways, and a rank's halo shrinks like `sqrt(N / P)` instead of staying a full column of
+//!   the domain. Two refinements for particles that are not spread evenly: the extent leaves
 //!   out a tenth of the weight at either end ([`EXTENT_TRIM`]), so that the few wall
 //!   particles of the dam break's tank beside its column of water do not make the column
-//!   look wide; and another axis is taken instead when its cut has less than half as many
-//!   particles within the halo width ([`CROSSING_PREFERENCE`]: the particles the cut puts in
-//!   a halo) and balances about as well ([`BALANCE_SLACK`]), so that a jet's thin plate, which
-//!   a piece holding the plate and the inflow far above it would cut lengthwise, is cut
-//!   across;
-//! - [`AxisRule::Slabs`] (`--decomposition slabs`): always x, `P` slabs along x.
+//!   look wide; and another of those axes is taken instead when its cut has less than half
+//!   as many particles within the halo width ([`CROSSING_PREFERENCE`]: the particles the cut
+//!   puts in a halo), so that a jet's thin plate, which a piece holding the plate and the
+//!   inflow far above it would cut lengthwise, is cut across;
+//! - [`AxisRule::Slabs`] (`--decomposition slabs`): always x, `P` slabs along x by recursive
+//!   medians (on 2 ranks the cut of the slabs before bisection; on more, cuts within a
+//!   lattice column of the global quantiles they used).
 //!
-//! On 2 ranks both are the same cut along x at the median of the particles' x at t = 0 for
-//! every shipped case but the dam break, whose column of water (twice as high as wide) the
-//! bisection cuts across its height. (A rebalance later in a run may choose otherwise.)
+//! On 2 ranks both cut along x at the median of the particles' x at t = 0 for every case file
+//! in `cases/`; the dam break at finer resolutions (10^5 particles), whose column of water is
+//! twice as high as wide, the bisection cuts across its height. Non-finite positions take no
+//! part in placing the cuts (a run stops on one before its next balance).
 
-use super::quantiles::{split_value, trimmed_extent};
+use super::quantiles::TieGroups;
 use crate::particles::{Vector, DIM};
 use serde::Serialize;
 
 /// How a node of the tree chooses the axis of its cut.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum AxisRule {
-    /// Recursive coordinate bisection: each cut along the axis that balances and crosses
-    /// the fewest particles.
+    /// Recursive coordinate bisection: each cut across the longest extent of the node's
+    /// particles, among the axes that balance it, or across the one that crosses far fewer
+    /// (module docs).
     #[value(name = "bisection")]
     Bisection,
     /// Slabs along x: every cut across x.
@@ -49,11 +53,11 @@ pub enum AxisRule {
 /// The fraction of a node's weight left out at either end of its extent along an axis.
 pub const EXTENT_TRIM: f64 = 0.1;
 /// Another axis than the longest is taken when its cut has fewer than this fraction of the
-/// longest's particles within the halo width of it...
+/// longest's particles within the halo width of it.
 pub const CROSSING_PREFERENCE: f64 = 0.5;
-/// ...and leaves its first part off target by no more than the longest's cut does, or than
-/// this fraction of the node's weight (a lattice column of the part may make a cut miss by
-/// up to half the column).
+/// An axis takes part in the choice when its cut leaves the first part off target by no more
+/// than the best axis's cut does plus this fraction of the node's weight (a lattice column of
+/// the part may make a cut miss by up to half the column).
 pub const BALANCE_SLACK: f64 = 0.05;
 
 impl AxisRule {
@@ -114,7 +118,9 @@ impl Bisection {
         band: f64,
     ) -> Bisection {
         let mut splits = Vec::with_capacity(ranks.saturating_sub(1));
-        let members: Vec<usize> = (0..points.len()).collect();
+        let members: Vec<usize> = (0..points.len())
+            .filter(|&i| points[i].iter().all(|c| c.is_finite()))
+            .collect();
         let node = Node {
             points,
             weights,
@@ -308,7 +314,8 @@ impl Node<'_> {
         let cuts: Vec<AxisCut> = axes
             .map(|axis| {
                 let values: Vec<f64> = members.iter().map(|&i| self.points[i][axis]).collect();
-                let at = split_value(&values, &weights, target);
+                let groups = TieGroups::of(&values, &weights);
+                let at = groups.split(target);
                 let (mut upper, mut crossed) = (0u64, 0u64);
                 for (&v, &w) in values.iter().zip(&weights) {
                     if v >= at {
@@ -320,7 +327,7 @@ impl Node<'_> {
                 }
                 AxisCut {
                     split: Split { axis, at },
-                    extent: trimmed_extent(&values, &weights, EXTENT_TRIM),
+                    extent: groups.trimmed_extent(EXTENT_TRIM),
                     off_target: ((total - upper) as f64 - target).abs(),
                     crossed,
                 }
@@ -349,25 +356,29 @@ struct AxisCut {
     crossed: u64,
 }
 
-/// The cut across the longest extent (the first on a tie), or the one of another axis that
-/// crosses the fewest particles if that is fewer than [`CROSSING_PREFERENCE`] of the
-/// longest's and balances within `slack` or as well (module docs).
+/// Of the cuts that balance within `slack` of the best one's `off_target`, the one across the
+/// longest extent (the first on a tie), or the one that crosses the fewest particles if that
+/// is fewer than [`CROSSING_PREFERENCE`] of the longest's (module docs).
 fn choose(cuts: &[AxisCut], slack: f64) -> Split {
-    let longest = cuts.iter().enumerate().fold(0, |best, (k, cut)| {
-        if cut.extent > cuts[best].extent {
-            k
-        } else {
-            best
-        }
-    });
-    let reference = &cuts[longest];
-    cuts.iter()
-        .filter(|cut| {
-            (cut.crossed as f64) < CROSSING_PREFERENCE * reference.crossed as f64
-                && cut.off_target <= reference.off_target.max(slack)
-        })
+    let best_balance = cuts
+        .iter()
+        .map(|c| c.off_target)
+        .fold(f64::INFINITY, f64::min);
+    let eligible: Vec<&AxisCut> = cuts
+        .iter()
+        .filter(|cut| cut.off_target <= best_balance + slack)
+        .collect();
+    let longest = eligible
+        .iter()
+        .copied()
+        .reduce(|best, cut| if cut.extent > best.extent { cut } else { best })
+        .expect("the best balanced cut is eligible");
+    eligible
+        .iter()
+        .copied()
+        .filter(|cut| (cut.crossed as f64) < CROSSING_PREFERENCE * longest.crossed as f64)
         .min_by_key(|cut| cut.crossed)
-        .unwrap_or(reference)
+        .unwrap_or(longest)
         .split
 }
 

@@ -4,8 +4,9 @@
 //!
 //! [`SingleRank`] is the decomposition of a one-rank run (no halo, reductions are the local
 //! values). [`MpiDomain`] splits the particles over the ranks of a communicator by recursive
-//! coordinate bisection ([`bisection`], [`quantiles`]) and moves them with all-to-all messages ([`exchange`]); on one rank
-//! it does exactly what [`SingleRank`] does (and sorts the owned particles by global id).
+//! coordinate bisection ([`bisection`], [`quantiles`]) and moves them with all-to-all
+//! messages ([`exchange`]); on one rank it does exactly what [`SingleRank`] does (and sorts
+//! the owned particles by global id).
 
 pub mod bisection;
 pub mod exchange;
@@ -15,7 +16,7 @@ pub mod quantiles;
 mod tests_bisection;
 
 pub use bisection::{AxisRule, Bisection};
-pub use mpi_domain::{DomainReport, MpiDomain, Start};
+pub use mpi_domain::{DomainReport, MpiDomain, SavedLayout, Start};
 
 use crate::particles::{Particles, Vector};
 use crate::petsc::Index;

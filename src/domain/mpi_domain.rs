@@ -6,7 +6,8 @@
 //! Bisection cuts a long, shallow domain (the tank is 0.6 m by 0.1 m of water, the jet's
 //! plate is wide and thin) across its long axis, as slabs do, until its pieces are about
 //! square, then both ways: on many ranks a rank's halo stays a thin rim around its box
-//! instead of a full column of the domain. On 2 ranks the two are the same single cut.
+//! instead of a full column of the domain. On 2 ranks the two make the same single cut for
+//! the case files in `cases/` at t = 0 (not always later, nor at every resolution).
 //!
 //! Each step ([`Domain::migrate_and_build_halo`]):
 //! 1. particles that crossed a cut go to their new owner (one all-to-all);
@@ -22,6 +23,8 @@
 //!    source's order. The refreshes resend the same list.
 
 use super::bisection::{AxisRule, Bisection, SplitReport};
+mod layout;
+
 use super::exchange::{
     all_gather_counts, all_gather_varcount, exchange, exchange_particles, gather_to_root, pack_f64,
     pack_u64, unpack, Plan, RECORD_F64, RECORD_U64,
@@ -32,6 +35,7 @@ use super::{
 };
 use crate::particles::{Particles, Vector, DIM};
 use crate::petsc::Index;
+pub use layout::SavedLayout;
 use mpi::collective::SystemOperation;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
@@ -48,7 +52,9 @@ pub enum Start {
 }
 
 /// Samples per rank for the quantile search: the cuts are exact below this many owned
-/// particles per rank and within `n_owned / SAMPLE` particles above.
+/// particles per rank. Above it each rank samples every k-th of its particles in (x, y)
+/// order, so the x cuts are within `n_owned / SAMPLE` particles of exact and the other axes'
+/// cuts and extents are those of an even thinning of the rank's particles.
 const SAMPLE: usize = 4096;
 
 /// What the decomposition did over a run, for `summary.json`.
@@ -86,6 +92,8 @@ pub struct MpiDomain {
     /// can then never be matched with a collective call of the particle exchange.
     failure_comm: SimpleCommunicator,
     layout: Bisection,
+    /// Whether `layout` is a checkpoint's, not yet rebalanced (it may not follow `rule`).
+    layout_from_checkpoint: bool,
     rule: AxisRule,
     /// The halo width of the last layout or halo built: the band in which a cut's crossing
     /// particles are counted ([`Bisection::balanced`]).
@@ -114,6 +122,7 @@ impl MpiDomain {
             comm: comm.duplicate(),
             failure_comm: comm.duplicate(),
             layout: Bisection::all_on_first(size),
+            layout_from_checkpoint: false,
             rule,
             band: 0.0,
             threshold: 1.1,
@@ -143,64 +152,6 @@ impl MpiDomain {
 
     fn rank(&self) -> usize {
         self.comm.rank() as usize
-    }
-
-    /// Keeps this rank's share of `particles`, which every rank built identically (all owned,
-    /// no halo): its box of balanced cuts computed from all of them (no message needed), or,
-    /// under [`Start::AllOnFirstRank`], everything on rank 0; `halo_width` is the halo the
-    /// run will build (the cuts keep it small). Collective.
-    pub fn distribute(&mut self, particles: &mut Particles, start: Start, halo_width: f64) {
-        let size = self.counts.len();
-        self.band = halo_width;
-        let layout = match start {
-            Start::Balanced => {
-                let points = &particles.position[..particles.n_owned];
-                let weights = vec![1; points.len()];
-                Bisection::balanced(points, &weights, size, self.rule, self.band)
-            }
-            Start::AllOnFirstRank => Bisection::all_on_first(size),
-        };
-        self.keep_share(particles, layout);
-        self.settled = if start == Start::Balanced {
-            imbalance(&self.counts)
-        } else {
-            1.0
-        };
-    }
-
-    /// Takes `layout` and keeps this rank's share of `particles` (all owned, no halo, the
-    /// same on every rank), sorted by global id; the counts of every rank. Collective.
-    fn keep_share(&mut self, particles: &mut Particles, layout: Bisection) {
-        let rank = self.rank();
-        self.layout = layout;
-        let keep: Vec<bool> = particles
-            .owned()
-            .map(|i| self.layout.owner(&particles.position[i]) == rank)
-            .collect();
-        particles.retain_owned(|i| keep[i]);
-        sort_owned_by_id(particles);
-        self.counts = all_gather_counts(&self.comm, particles.n_owned);
-        self.initial_counts = self.counts.clone();
-        self.halo = Plan::empty(self.counts.len());
-    }
-
-    /// The cuts ([`Bisection::encode`]) and the imbalance right after the last balance (for
-    /// a checkpoint).
-    pub fn layout(&self) -> (Vec<f64>, f64) {
-        (self.layout.encode(), self.settled)
-    }
-
-    /// Keeps this rank's share of `particles` (every rank holds all of them, as read from a
-    /// checkpoint) in `layout`, with `settled` the imbalance after the last balance, so that
-    /// a restart on the same rank count decomposes as the run did. Collective.
-    pub fn resume(&mut self, particles: &mut Particles, layout: Bisection, settled: f64) {
-        assert_eq!(
-            layout.ranks(),
-            self.counts.len(),
-            "a layout for another rank count"
-        );
-        self.keep_share(particles, layout);
-        self.settled = settled;
     }
 
     /// Sends the owned particles outside this rank's box to their owners and appends the
@@ -236,7 +187,14 @@ impl MpiDomain {
     /// computes the same tree from the same gathered sample.
     fn rebalance(&mut self, particles: &Particles) {
         let mut points: Vec<Vector> = particles.position[..particles.n_owned].to_vec();
-        points.sort_by(|a, b| a.x.total_cmp(&b.x));
+        // (x, y) order: the sample does not depend on where migration left the particles
+        points.sort_by(|a, b| {
+            a.iter()
+                .zip(b.iter())
+                .map(|(p, q)| p.total_cmp(q))
+                .find(|order| order.is_ne())
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
         let (sample, weights) = regular_sample(&points, SAMPLE);
         let coordinates: Vec<f64> = sample.iter().flat_map(|p| p.iter().copied()).collect();
         let coordinates = all_gather_varcount(&self.comm, &coordinates);
@@ -247,6 +205,7 @@ impl MpiDomain {
             .collect();
         self.layout =
             Bisection::balanced(&points, &weights, self.counts.len(), self.rule, self.band);
+        self.layout_from_checkpoint = false;
     }
 
     /// Sends copies of the owned particles near other ranks' boxes. Collective.
@@ -304,7 +263,11 @@ impl MpiDomain {
     pub fn report(&self, particles: &Particles) -> DomainReport {
         let max = |v: f64| self.max(v);
         DomainReport {
-            decomposition: self.rule.describe().to_string(),
+            decomposition: if self.layout_from_checkpoint {
+                format!("{} (the checkpoint's cuts, kept)", self.rule.describe())
+            } else {
+                self.rule.describe().to_string()
+            },
             ranks: self.counts.len(),
             particles_per_rank: all_gather_counts(&self.comm, particles.n_owned),
             initial_particles_per_rank: self.initial_counts.clone(),

@@ -25,65 +25,92 @@ pub fn regular_sample<T: Copy>(sorted: &[T], max_len: usize) -> (Vec<T>, Vec<u64
     (values, weights)
 }
 
-/// The tie groups of equal values of the sample `(values, weights)` (any order), ascending:
-/// (value, weight before the group, weight through it); and the total weight.
-fn tie_groups(values: &[f64], weights: &[u64]) -> (Vec<(f64, u64, u64)>, u64) {
-    let mut order: Vec<usize> = (0..values.len()).collect();
-    order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
-    let mut groups: Vec<(f64, u64, u64)> = Vec::new();
-    let mut total = 0u64;
-    for &i in &order {
-        let before = total;
-        total += weights[i];
-        match groups.last_mut() {
-            Some(group) if group.0 == values[i] => group.2 = total,
-            _ => groups.push((values[i], before, total)),
+/// The tie groups of equal values of a weighted sample, ascending: what the cuts and the
+/// extents along one axis are read from (the sample sorted once).
+pub struct TieGroups {
+    /// (value, weight before the group, weight through it).
+    groups: Vec<(f64, u64, u64)>,
+    total: u64,
+}
+
+impl TieGroups {
+    /// The groups of `(values, weights)` (any order; every value finite).
+    pub fn of(values: &[f64], weights: &[u64]) -> TieGroups {
+        let mut order: Vec<usize> = (0..values.len()).collect();
+        order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
+        let mut groups: Vec<(f64, u64, u64)> = Vec::new();
+        let mut total = 0u64;
+        for &i in &order {
+            let before = total;
+            total += weights[i];
+            match groups.last_mut() {
+                Some(group) if group.0 == values[i] => group.2 = total,
+                _ => groups.push((values[i], before, total)),
+            }
+        }
+        TieGroups { groups, total }
+    }
+
+    /// The total weight.
+    pub fn total(&self) -> u64 {
+        self.total
+    }
+
+    /// The index of the group that holds the `target`-th unit of weight.
+    fn holding(&self, target: f64) -> usize {
+        self.groups
+            .partition_point(|group| (group.2 as f64) < target)
+    }
+
+    /// The cut that leaves about `target` of the weight on its left (values below the cut),
+    /// as well as ties allow: the group holding the `target`-th unit goes right (the cut at
+    /// its value) or left (the cut at the next distinct value), whichever leaves the weight
+    /// left of the cut closer to `target`. Past the last value (or with no weight at all) the
+    /// cut is +inf: everything goes left.
+    pub fn split(&self, target: f64) -> f64 {
+        if self.total == 0 {
+            return f64::INFINITY;
+        }
+        let g = self.holding(target);
+        let Some(&(value, before, through)) = self.groups.get(g) else {
+            return f64::INFINITY;
+        };
+        let next = self
+            .groups
+            .get(g + 1)
+            .map_or(f64::INFINITY, |group| group.0);
+        if target - before as f64 <= through as f64 - target {
+            value
+        } else {
+            next
         }
     }
-    (groups, total)
+
+    /// The range between the quantiles `trim` and `1 - trim` (the value of the group holding
+    /// each): the extent with a fraction `trim` of the weight left out at either end, so
+    /// that a few values far out do not stretch it. 0 without weight.
+    pub fn trimmed_extent(&self, trim: f64) -> f64 {
+        let quantile = |fraction: f64| {
+            let g = self.holding(fraction * self.total as f64);
+            self.groups
+                .get(g.min(self.groups.len().saturating_sub(1)))
+                .map(|group| group.0)
+        };
+        match (quantile(trim), quantile(1.0 - trim)) {
+            (Some(lo), Some(hi)) if self.total > 0 && hi > lo => hi - lo,
+            _ => 0.0,
+        }
+    }
 }
 
-/// The cut that leaves about `target` of the weight of the sample `(values, weights)` (any
-/// order) on its left (values below the cut), as well as ties allow.
-///
-/// The tie group of equal values that holds the `target`-th unit is found; the cut goes at
-/// the group's value (the group goes right) or at the next distinct value (the group goes
-/// left), whichever leaves the weight left of the cut closer to `target`. Past the last value
-/// (or with no weight at all) the cut is +inf: everything goes left.
+/// [`TieGroups::split`] of `(values, weights)`.
 pub fn split_value(values: &[f64], weights: &[u64], target: f64) -> f64 {
-    let (groups, total) = tie_groups(values, weights);
-    if total == 0 {
-        return f64::INFINITY;
-    }
-    let g = groups.partition_point(|group| (group.2 as f64) < target);
-    let Some(&(value, before, through)) = groups.get(g) else {
-        return f64::INFINITY;
-    };
-    let next = groups.get(g + 1).map_or(f64::INFINITY, |group| group.0);
-    if target - before as f64 <= through as f64 - target {
-        value
-    } else {
-        next
-    }
+    TieGroups::of(values, weights).split(target)
 }
 
-/// The weighted range of the sample `(values, weights)` between its quantiles `trim` and
-/// `1 - trim` (the value of the tie group holding each): its extent with a fraction `trim`
-/// of the weight left out at either end, so that a few values far out do not stretch it.
-/// 0 without weight.
+/// [`TieGroups::trimmed_extent`] of `(values, weights)`.
 pub fn trimmed_extent(values: &[f64], weights: &[u64], trim: f64) -> f64 {
-    let (groups, total) = tie_groups(values, weights);
-    let quantile = |fraction: f64| {
-        let target = fraction * total as f64;
-        let g = groups.partition_point(|group| (group.2 as f64) < target);
-        groups
-            .get(g.min(groups.len().saturating_sub(1)))
-            .map(|group| group.0)
-    };
-    match (quantile(trim), quantile(1.0 - trim)) {
-        (Some(lo), Some(hi)) if total > 0 && hi > lo => hi - lo,
-        _ => 0.0,
-    }
+    TieGroups::of(values, weights).trimmed_extent(trim)
 }
 
 /// max/mean of the per-rank counts (1 when there is nothing to balance).

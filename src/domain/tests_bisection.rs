@@ -58,7 +58,7 @@ fn a_long_tank_is_cut_across_its_length_first() {
 
 /// A dam break's start: a column of water 20 wide and 60 high on a wall row 200 long.
 /// The wall stretches the extent along x even with a tenth of the weight trimmed at
-/// either end (x from 2 to 99, y from -1 to 54), but the cut across x at the median
+/// either end (x from 2 to 59, y from -1 to 52: 57 against 53), but the cut across x at the median
 /// (x = 11) has the column's whole height within the band, 3 columns of 61, and the one
 /// across y (y = 25: the wall row and 25 rows below it) 3 rows of 20, less than half as
 /// many, and balances exactly: bisection cuts along y.
@@ -133,10 +133,41 @@ fn all_on_first_and_empty_boxes() {
     let mut near = Vec::new();
     tree.ranks_near(&Vector::new(0.0, 0.0), 1e300, &mut near);
     assert_eq!(near, [0], "empty boxes reach nothing");
-    // more ranks than distinct columns: some ranks own nothing, every point one owner
+    // more ranks than distinct positions: one rank owns them all, the others nothing, and
+    // no rank gets a halo copy (the ranks that own nothing are sent none)
     let points = vec![Vector::new(1.0, 1.0); 5];
     let crowded = balanced(&points, 4, AxisRule::Bisection);
-    assert_eq!(counts(&crowded, &points).iter().sum::<usize>(), 5);
+    let (owned, halo) = crowded.census(&points, 1.0);
+    assert_eq!(owned.iter().filter(|&&n| n == 5).count(), 1, "{owned:?}");
+    assert_eq!(halo, [0; 4]);
+}
+
+/// A heavy column at one end of the longest axis: 70 points at x = 0 and 30 at x = 100, on
+/// 3 ranks, with a halo band (50) that every cut's particles lie within, so that the
+/// crossing counts cannot tell the axes apart. Across x no cut gets near a third on the
+/// first rank (0 or 70 of 100), so the longest extent must give way to y, whose 21 rows
+/// (y = 0 .. 20 within each column) split evenly: no rank may be left empty.
+#[test]
+fn the_longest_axis_gives_way_to_one_that_balances() {
+    let mut points: Vec<Vector> = (0..70).map(|k| Vector::new(0.0, (k % 21) as f64)).collect();
+    points.extend((0..30).map(|k| Vector::new(100.0, (k % 21) as f64)));
+    let tree = Bisection::balanced(&points, &[1; 100], 3, AxisRule::Bisection, 50.0);
+    let c = counts(&tree, &points);
+    assert!(c.iter().all(|&n| n >= 20), "{c:?} ({:?})", tree.report());
+}
+
+/// Positions that are not finite take no part in the cuts (a run stops on them before its
+/// next balance): the cuts are those of the finite points alone, and every point still has
+/// an owner.
+#[test]
+fn non_finite_points_leave_the_cuts_alone() {
+    let points = lattice(10, 10);
+    let mut with_nan = points.clone();
+    with_nan.push(Vector::new(f64::NAN, 3.0));
+    with_nan.push(Vector::new(f64::INFINITY, f64::NEG_INFINITY));
+    let tree = balanced(&with_nan, 4, AxisRule::Bisection);
+    assert_eq!(tree, balanced(&points, 4, AxisRule::Bisection));
+    assert!(tree.report().iter().all(|s| s.at.is_finite()));
 }
 
 #[test]

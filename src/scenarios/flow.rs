@@ -35,7 +35,7 @@ use crate::boundary::{OpenBoundaries, ParticleLedger};
 use crate::case::{Case, ProbeSampling};
 use crate::checkpoint::signals::StopRequest;
 use crate::checkpoint::{self, CaseIdentity, Checkpoint, FlowState};
-use crate::domain::{AxisRule, Bisection, Domain, DomainReport, MpiDomain, Start};
+use crate::domain::{AxisRule, Domain, DomainReport, MpiDomain, SavedLayout, Start};
 use crate::fluid::{FluidModel, ProjectionStep, StepFailure};
 use crate::geometry::build_initial;
 use crate::output::dump::{write_dump, write_particles_csv};
@@ -207,26 +207,25 @@ pub fn run(
             (Some((path, checkpoint.ranks)), particles, state)
         }
     };
-    // Every rank built (or read) the same particles; each keeps its share: a restart on the
-    // rank count of the checkpoint keeps its cuts (whatever `--decomposition` says; the next
-    // rebalance follows it). The imbalanced start is a hook for the balancing test only.
-    let kept_layout = restart
-        .as_ref()
-        .filter(|&&(_, ranks)| ranks == comm.size() as usize)
-        .and_then(|&(_, ranks)| Bisection::decode(ranks, &state.decomposition));
+    // Every rank built (or read) the same particles; each keeps its share. The imbalanced
+    // start is a hook for the balancing test only.
     let start = if std::env::var_os(START_ON_RANK_ZERO).is_some() {
         Start::AllOnFirstRank
     } else {
         Start::Balanced
     };
     let model = FluidModel::from_case(case);
-    phases.time("halo_and_migration", || {
-        if let Some(layout) = kept_layout {
-            domain.resume(&mut particles, layout, state.settled_imbalance);
-        } else {
-            domain.distribute(&mut particles, start, model.halo_width());
-        }
+    let saved = restart.as_ref().map(|(path, ranks)| SavedLayout {
+        file: path,
+        ranks: *ranks,
+        cuts: &state.decomposition,
+        settled: state.settled_imbalance,
     });
+    phases
+        .time("halo_and_migration", || {
+            domain.lay_out(&mut particles, saved, start, model.halo_width())
+        })
+        .map_err(FlowFailure::Input)?;
     // Fits read halo copies, which must then be at the positions of the end of the step.
     let probes_read_halo = comm.size() > 1
         && case.probes.iter().any(|p| {

@@ -1,0 +1,109 @@
+//! How an [`MpiDomain`] lays the particles out at the start of a run: balanced afresh, or
+//! in the cuts of the checkpoint it restarts from.
+
+use super::{all_gather_counts, imbalance, sort_owned_by_id, MpiDomain, Plan, Start};
+use crate::domain::bisection::Bisection;
+use crate::particles::Particles;
+
+/// A checkpoint's decomposition ([`MpiDomain::lay_out`]).
+pub struct SavedLayout<'a> {
+    /// The checkpoint file (for messages).
+    pub file: &'a str,
+    /// The rank count that wrote it.
+    pub ranks: usize,
+    /// Its cuts ([`Bisection::encode`]) and the imbalance right after its last balance.
+    pub cuts: &'a [f64],
+    pub settled: f64,
+}
+
+impl MpiDomain {
+    /// Keeps this rank's share of `particles`, which every rank built identically (all owned,
+    /// no halo): its box of balanced cuts computed from all of them (no message needed), or,
+    /// under [`Start::AllOnFirstRank`], everything on rank 0; `halo_width` is the halo the
+    /// run will build (the cuts keep it small). Collective.
+    pub fn distribute(&mut self, particles: &mut Particles, start: Start, halo_width: f64) {
+        let size = self.counts.len();
+        self.band = halo_width;
+        let layout = match start {
+            Start::Balanced => {
+                let points = &particles.position[..particles.n_owned];
+                let weights = vec![1; points.len()];
+                Bisection::balanced(points, &weights, size, self.rule, self.band)
+            }
+            Start::AllOnFirstRank => Bisection::all_on_first(size),
+        };
+        self.keep_share(particles, layout);
+        self.settled = if start == Start::Balanced {
+            imbalance(&self.counts)
+        } else {
+            1.0
+        };
+    }
+
+    /// Keeps this rank's share of `particles` (all owned, the same on every rank): in the
+    /// `saved` layout of a checkpoint written on this rank count, so that a restart
+    /// decomposes as the run did and continues bit for bit (whatever the rule; the next
+    /// rebalance follows it), otherwise balanced as `start` says, for a halo of `halo_width`.
+    /// Collective. Err (naming the checkpoint) if a layout for this rank count is not a tree
+    /// of cuts.
+    pub fn lay_out(
+        &mut self,
+        particles: &mut Particles,
+        saved: Option<SavedLayout>,
+        start: Start,
+        halo_width: f64,
+    ) -> Result<(), String> {
+        match saved {
+            Some(saved) if saved.ranks == self.counts.len() => {
+                let layout = Bisection::decode(saved.ranks, saved.cuts).ok_or_else(|| {
+                    format!(
+                        "{}: its decomposition ({} numbers) is not a tree of cuts for its {} \
+                         ranks",
+                        saved.file,
+                        saved.cuts.len(),
+                        saved.ranks
+                    )
+                })?;
+                self.resume(particles, layout, saved.settled);
+            }
+            _ => self.distribute(particles, start, halo_width),
+        }
+        Ok(())
+    }
+
+    /// Takes `layout` and keeps this rank's share of `particles` (all owned, no halo, the
+    /// same on every rank), sorted by global id; the counts of every rank. Collective.
+    fn keep_share(&mut self, particles: &mut Particles, layout: Bisection) {
+        let rank = self.rank();
+        self.layout = layout;
+        let keep: Vec<bool> = particles
+            .owned()
+            .map(|i| self.layout.owner(&particles.position[i]) == rank)
+            .collect();
+        particles.retain_owned(|i| keep[i]);
+        sort_owned_by_id(particles);
+        self.counts = all_gather_counts(&self.comm, particles.n_owned);
+        self.initial_counts = self.counts.clone();
+        self.halo = Plan::empty(self.counts.len());
+    }
+
+    /// The cuts ([`Bisection::encode`]) and the imbalance right after the last balance (for
+    /// a checkpoint).
+    pub fn layout(&self) -> (Vec<f64>, f64) {
+        (self.layout.encode(), self.settled)
+    }
+
+    /// Keeps this rank's share of `particles` (every rank holds all of them, as read from a
+    /// checkpoint) in `layout`, with `settled` the imbalance after the last balance, so that
+    /// a restart on the same rank count decomposes as the run did. Collective.
+    pub fn resume(&mut self, particles: &mut Particles, layout: Bisection, settled: f64) {
+        assert_eq!(
+            layout.ranks(),
+            self.counts.len(),
+            "a layout for another rank count"
+        );
+        self.keep_share(particles, layout);
+        self.layout_from_checkpoint = true;
+        self.settled = settled;
+    }
+}
