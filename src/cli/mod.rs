@@ -97,11 +97,10 @@ struct RunArgs {
     /// its failure and aborts the MPI job (exit 4) instead of waiting for ever.
     #[arg(long, value_name = "SECONDS", default_value = "60", value_parser = positive_seconds)]
     peer_timeout: std::time::Duration,
-    /// How the particles are split over the ranks: `bisection` (recursive coordinate
-    /// bisection: each cut across the longest extent of its part, so that on many ranks a
-    /// rank's halo is a rim around a compact box) or `slabs` (every cut across x). On 2
-    /// ranks they are the same for every shipped case. A restart on the checkpoint's rank
-    /// count keeps the checkpoint's cuts until the next rebalance.
+    /// How the particles are split over the ranks (README "Running a case"): on many ranks
+    /// bisection's boxes have a rim of halo where slabs have two full columns; on 2 ranks
+    /// both make the same cut for every case file in cases/ at t = 0. A restart on the
+    /// checkpoint's rank count keeps the checkpoint's cuts until the next rebalance.
     #[arg(long, value_enum, value_name = "HOW", default_value = "bisection")]
     decomposition: crate::domain::AxisRule,
 }

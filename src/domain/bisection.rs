@@ -40,12 +40,11 @@ use serde::Serialize;
 /// How a node of the tree chooses the axis of its cut.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum AxisRule {
-    /// Recursive coordinate bisection: each cut across the longest extent of the node's
-    /// particles, among the axes that balance it, or across the one that crosses far fewer
-    /// (module docs).
+    /// Recursive coordinate bisection: each cut across the longest extent of its part, among
+    /// the axes that balance it, or across one whose cut crosses far fewer particles.
     #[value(name = "bisection")]
     Bisection,
-    /// Slabs along x: every cut across x.
+    /// Slabs along x: every cut across x, where it balances its part.
     #[value(name = "slabs")]
     Slabs,
 }
