@@ -121,7 +121,6 @@ fn decomposition_lines(points: &[Vector], ranks: usize, rule: AxisRule, width: f
         let (lo, hi) = (v.iter().min().unwrap_or(&0), v.iter().max().unwrap_or(&0));
         format!("{lo}-{hi}")
     };
-    let mean = points.len() as f64 / ranks as f64;
     let worst = owned
         .iter()
         .zip(&halo)
@@ -142,7 +141,7 @@ fn decomposition_lines(points: &[Vector], ranks: usize, rule: AxisRule, width: f
             "  particles per rank {} (max / mean {:.3}); halo copies per rank {} (within {} m), \
              {} in all, at most {worst:.2} of a rank's own",
             range(&owned),
-            owned.iter().max().map_or(1.0, |&m| m as f64 / mean),
+            crate::domain::quantiles::imbalance(&owned),
             range(&halo),
             short(width),
             halo.iter().sum::<usize>()

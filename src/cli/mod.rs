@@ -53,7 +53,13 @@ enum Command {
         #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=100000))]
         ranks: Option<u32>,
         /// The decomposition `--ranks` shows (as `run --decomposition`).
-        #[arg(long, value_enum, value_name = "HOW", default_value = "bisection")]
+        #[arg(
+            long,
+            value_enum,
+            value_name = "HOW",
+            default_value = "bisection",
+            requires = "ranks"
+        )]
         decomposition: crate::domain::AxisRule,
     },
     /// Print the operator accuracy report: method.md's lattice table and the error of each

@@ -157,13 +157,14 @@ fn the_longest_axis_gives_way_to_one_that_balances() {
 }
 
 /// Positions that are not finite take no part in the cuts (a run stops on them before its
-/// next balance): the cuts are those of the finite points alone, and every point still has
-/// an owner.
+/// next balance): the cuts are those of the finite points alone. With 150 NaN points beside
+/// 100 finite ones the median would otherwise fall among the NaNs (sorted last) and the cut
+/// be NaN, which no point is on either side of, and which gives its node no halo.
 #[test]
 fn non_finite_points_leave_the_cuts_alone() {
     let points = lattice(10, 10);
     let mut with_nan = points.clone();
-    with_nan.push(Vector::new(f64::NAN, 3.0));
+    with_nan.extend((0..150).map(|k| Vector::new(f64::NAN, k as f64)));
     with_nan.push(Vector::new(f64::INFINITY, f64::NEG_INFINITY));
     let tree = balanced(&with_nan, 4, AxisRule::Bisection);
     assert_eq!(tree, balanced(&points, 4, AxisRule::Bisection));

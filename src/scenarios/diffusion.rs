@@ -22,8 +22,8 @@
 //! Distribution: the same decomposition as the flow cases ([`MpiDomain`]): every rank builds
 //! the lattice, keeps its box (balanced by particle count; `--decomposition`) and receives
 //! halo copies within `re` of it (the lattice is static: one halo build serves the whole
-//! run). Owned unknowns get contiguous global rows after the rank's offset (exclusive scan), halo unknowns
-//! their owner's row; the Dirichlet values travel as the halo copies' `pressure`. The solution
+//! run). Owned unknowns get contiguous global rows after the rank's offset (exclusive
+//! scan), halo unknowns their owner's row; the Dirichlet values travel as the halo copies' `pressure`. The solution
 //! is written by rank 0 to `solution.csv` (every node, by global id: x, y, phi, the exact
 //! steady phi).
 

@@ -103,7 +103,8 @@ impl MpiDomain {
             "a layout for another rank count"
         );
         self.keep_share(particles, layout);
-        self.layout_from_checkpoint = true;
+        // (on 1 rank there are no cuts to keep)
+        self.layout_from_checkpoint = self.counts.len() > 1;
         self.settled = settled;
     }
 }
