@@ -176,8 +176,7 @@ pub fn check(path: &Path, ranks: Option<(usize, AxisRule)>) -> Result<(), Failur
                 lattice.unknowns
             );
             if let Some((n, rule)) = ranks {
-                // the diffusion's halo: re (the lattice is static, no skin)
-                let width = case.particles.re_over_d0 * lattice.spacing;
+                let width = diffusion::halo_width(&case, lattice.spacing);
                 for line in decomposition_lines(&lattice.particles.position, n, rule, width) {
                     println!("  {line}");
                 }

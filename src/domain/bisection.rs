@@ -219,16 +219,29 @@ impl Bisection {
             owned[r] += 1;
         }
         let mut halo = vec![0; self.ranks];
-        let mut near = Vec::new();
+        let mut receivers = Vec::new();
         for (p, &owner) in points.iter().zip(&owners) {
-            self.ranks_near(p, width, &mut near);
-            for &r in &near {
-                if r != owner && owned[r] > 0 {
-                    halo[r] += 1;
-                }
+            self.halo_ranks(p, owner, &owned, width, &mut receivers);
+            for &r in &receivers {
+                halo[r] += 1;
             }
         }
         (owned, halo)
+    }
+
+    /// The ranks (ascending) that receive a halo copy of `owner`'s particle at `point`: those
+    /// near it ([`Bisection::ranks_near`]) but its owner, and only those that own particles
+    /// (`owned[r] > 0`; a rank with none needs no neighbours). `out` is cleared first.
+    pub fn halo_ranks(
+        &self,
+        point: &Vector,
+        owner: usize,
+        owned: &[usize],
+        width: f64,
+        out: &mut Vec<usize>,
+    ) {
+        self.ranks_near(point, width, out);
+        out.retain(|&r| r != owner && owned[r] > 0);
     }
 
     /// The ranks (ascending) whose non-empty box holds a point within `width` of `point`:

@@ -213,15 +213,12 @@ impl MpiDomain {
         let rank = self.rank();
         let size = self.counts.len();
         let mut pairs: Vec<(usize, usize)> = Vec::new();
-        let mut near = Vec::new();
+        let mut receivers = Vec::new();
         for i in particles.owned() {
+            let point = &particles.position[i];
             self.layout
-                .ranks_near(&particles.position[i], width, &mut near);
-            for &r in &near {
-                if r != rank && self.counts[r] > 0 {
-                    pairs.push((r, i));
-                }
-            }
+                .halo_ranks(point, rank, &self.counts, width, &mut receivers);
+            pairs.extend(receivers.iter().map(|&r| (r, i)));
         }
         pairs.sort_unstable();
         let mut send_counts = vec![0; size];

@@ -3,7 +3,7 @@
 //!
 //! On a lattice whole columns (or rows) of particles share one coordinate, and a cut can only
 //! go between two distinct values; a cut takes the side of its tie group that leaves the
-//! weight on its left closer to the target ([`split_value`]).
+//! weight on its left closer to the target ([`TieGroups::split`]).
 
 /// A sample of the sorted values `sorted` of at most about `max_len` entries, each with the
 /// number of values it stands for: all of them (weight 1) when there are no more than
@@ -103,16 +103,6 @@ impl TieGroups {
     }
 }
 
-/// [`TieGroups::split`] of `(values, weights)`.
-pub fn split_value(values: &[f64], weights: &[u64], target: f64) -> f64 {
-    TieGroups::of(values, weights).split(target)
-}
-
-/// [`TieGroups::trimmed_extent`] of `(values, weights)`.
-pub fn trimmed_extent(values: &[f64], weights: &[u64], trim: f64) -> f64 {
-    TieGroups::of(values, weights).trimmed_extent(trim)
-}
-
 /// max/mean of the per-rank counts (1 when there is nothing to balance).
 pub fn imbalance(counts: &[usize]) -> f64 {
     let total: usize = counts.iter().sum();
@@ -130,7 +120,7 @@ mod tests {
     /// The cut that splits `values` (weight 1 each) into `parts` equal parts, `k` on the left.
     fn cut(values: &[f64], k: usize, parts: usize) -> f64 {
         let target = k as f64 * values.len() as f64 / parts as f64;
-        split_value(values, &vec![1; values.len()], target)
+        TieGroups::of(values, &vec![1; values.len()]).split(target)
     }
 
     #[test]
@@ -154,25 +144,25 @@ mod tests {
         // one tie group goes to one side whole
         let at = cut(&[3.0, 3.0], 1, 2);
         assert!(at == 3.0 || at == f64::INFINITY, "{at}");
-        assert_eq!(split_value(&[], &[], 0.0), f64::INFINITY);
-        assert_eq!(split_value(&[1.0], &[0], 0.0), f64::INFINITY);
+        assert_eq!(TieGroups::of(&[], &[]).split(0.0), f64::INFINITY);
+        assert_eq!(TieGroups::of(&[1.0], &[0]).split(0.0), f64::INFINITY);
         // weights count: the heavy value holds the median
-        assert_eq!(split_value(&[1.0, 2.0, 3.0], &[1, 10, 1], 6.0), 2.0);
+        assert_eq!(TieGroups::of(&[1.0, 2.0, 3.0], &[1, 10, 1]).split(6.0), 2.0);
     }
 
     #[test]
     fn trimmed_extents() {
         // 0..=99, a tenth off either end: from 9 (the 10th unit) to 89 (the 90th)
         let values: Vec<f64> = (0..100).map(f64::from).collect();
-        assert_eq!(trimmed_extent(&values, &[1; 100], 0.1), 80.0);
-        assert_eq!(trimmed_extent(&values, &[1; 100], 0.0), 99.0);
+        assert_eq!(TieGroups::of(&values, &[1; 100]).trimmed_extent(0.1), 80.0);
+        assert_eq!(TieGroups::of(&values, &[1; 100]).trimmed_extent(0.0), 99.0);
         // two far values of little weight do not stretch it
         assert_eq!(
-            trimmed_extent(&[-1e3, 0.0, 1.0, 1e3], &[1, 50, 50, 1], 0.1),
+            TieGroups::of(&[-1e3, 0.0, 1.0, 1e3], &[1, 50, 50, 1]).trimmed_extent(0.1),
             1.0
         );
-        assert_eq!(trimmed_extent(&[5.0, 5.0], &[1, 1], 0.1), 0.0);
-        assert_eq!(trimmed_extent(&[], &[], 0.1), 0.0);
+        assert_eq!(TieGroups::of(&[5.0, 5.0], &[1, 1]).trimmed_extent(0.1), 0.0);
+        assert_eq!(TieGroups::of(&[], &[]).trimmed_extent(0.1), 0.0);
     }
 
     #[test]

@@ -57,6 +57,11 @@ pub struct DiffusionLattice {
     pub spacing: f64,
 }
 
+/// The halo the lattice needs: re, no skin (the lattice is static).
+pub fn halo_width(case: &Case, spacing: f64) -> f64 {
+    case.particles.re_over_d0 * spacing
+}
+
 /// Builds the lattice of `geometry`.
 pub fn build_lattice(geometry: &UnitSquareGeometry) -> DiffusionLattice {
     let n = geometry.divisions as usize;
@@ -269,10 +274,10 @@ pub fn run(
     } = phases.time("setup", || build_lattice(geometry));
     let total_particles = particles.len();
     let mut domain = MpiDomain::new(comm, decomposition);
-    let re = case.particles.re_over_d0 * spacing;
+    let width = halo_width(case, spacing);
     phases.time("halo_and_migration", || {
-        domain.distribute(&mut particles, Start::Balanced, re);
-        domain.migrate_and_build_halo(&mut particles, re);
+        domain.distribute(&mut particles, Start::Balanced, width);
+        domain.migrate_and_build_halo(&mut particles, width);
     });
     let operators = phases.time("neighbours", || {
         lattice_operators(&particles, spacing, case.particles.re_over_d0)
