@@ -58,12 +58,37 @@ pub struct SolverSummary {
     pub last_solve: Option<SolveReport>,
 }
 
+/// What ran, where and when: enough to tell two runs' builds, libraries and inputs apart
+/// and to run the case again (its file as run is copied beside the results).
+#[derive(Clone, Debug, Serialize)]
+pub struct Provenance {
+    /// When rank 0 started the run, UTC, RFC 3339 to the second.
+    pub started_utc: String,
+    /// Rank 0's command line, as the shell handed it over (mpirun gives every rank the same).
+    pub command_line: Vec<String>,
+    pub executable: String,
+    /// FNV-1a hash of the executable's bytes, as a checkpoint records it: any rebuild that
+    /// changes the binary changes it (no git needed).
+    pub executable_hash: String,
+    /// The MPI processor names of the ranks, each once, in the order of their first rank.
+    pub hosts: Vec<String>,
+    /// `MPI_Get_library_version`, first line.
+    pub mpi_library: String,
+    /// `PetscGetVersion`.
+    pub petsc: String,
+    /// The hypre of PETSc's build.
+    pub hypre: String,
+    /// The copy of the case file in the output directory, byte for byte as it was read.
+    pub case_copy: String,
+}
+
 /// The content of `summary.json`.
 #[derive(Clone, Debug, Serialize)]
 pub struct Summary {
     /// `complete` for a run that reached its end; interrupted or failed runs say so.
     pub status: String,
     pub chlmps_version: String,
+    pub provenance: Provenance,
     pub case_name: String,
     pub case_file: String,
     /// The discretisation, e.g. `MPS-HS-CHL-ECS-GC` or `5-point finite differences`.

@@ -61,10 +61,16 @@ use std::path::Path;
 impl Case {
     /// Reads, parses and validates the case file at `path`.
     pub fn load(path: &Path) -> Result<Case, CaseError> {
+        Case::load_with_text(path).map(|(case, _)| case)
+    }
+
+    /// [`Case::load`], and the file's text as it was read.
+    pub fn load_with_text(path: &Path) -> Result<(Case, String), CaseError> {
         let file = path.display().to_string();
         let text =
             std::fs::read_to_string(path).map_err(|error| CaseError::unreadable(&file, &error))?;
-        load::parse_and_validate(&text, &file)
+        let case = load::parse_and_validate(&text, &file)?;
+        Ok((case, text))
     }
 
     /// Parses and validates `text`; `path_for_messages` names the file in errors.

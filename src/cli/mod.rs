@@ -16,6 +16,7 @@ mod operators;
 mod output_dir;
 pub mod petsc_args;
 mod plot;
+mod provenance;
 mod run;
 
 use clap::{CommandFactory, Parser, Subcommand};

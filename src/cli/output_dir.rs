@@ -11,6 +11,9 @@
 //! history in `probes.csv`, the snapshots and their PVD) and removes the rest: the summary,
 //! the plots, dumps and the final state of the earlier run.
 //!
+//! Nor does a run remove `case-as-run.toml`, the copy of its case file: every run rewrites it
+//! before it starts (src/cli/provenance.rs), and it may be the case file being run.
+//!
 //! No run removes a `checkpoint.bin` (only a torn `checkpoint.bin.tmp`): it may hold hours of
 //! computation, and a rerun that forgot `--restart` must not destroy it. A run that writes
 //! checkpoints replaces it at its first one; until then it is an earlier run's, still checked

@@ -2,6 +2,7 @@
 //! precedence, the scenario, and `summary.json`.
 
 use super::petsc_args::OptionSources;
+use super::provenance::{self, RunStart};
 use super::{output_dir, Failure, RunArgs};
 use crate::case::{Case, Geometry};
 use crate::checkpoint::{self, signals::StopRequest, CaseIdentity};
@@ -134,8 +135,10 @@ fn read_restart(
 
 fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Result<(), Failure> {
     let started = Instant::now();
+    let run_start = RunStart::now();
     let rank0 = world.rank() == 0;
-    let case = Case::load(&args.case).map_err(|e| Failure::Input(e.to_string()))?;
+    let (case, case_text) =
+        Case::load_with_text(&args.case).map_err(|e| Failure::Input(e.to_string()))?;
     let out_dir = args
         .out
         .clone()
@@ -161,6 +164,7 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
         }
         return Ok(());
     }
+    let provenance = run_start.provenance(world, &petsc)?;
     // Diffusion runs solve with CG and then GMRES: options of the second are unused after
     // the first solve, so they are checked at the end.
     petsc.warn_unused_options(match case.geometry {
@@ -180,6 +184,7 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
                 removed.join(", ")
             );
         }
+        provenance::write_case_copy(&out_dir, &case_text)?;
         let kept_checkpoint = out_dir.join(output_dir::CHECKPOINT);
         if !continuing && kept_checkpoint.is_file() && !args.quiet {
             println!(
@@ -203,6 +208,7 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
         }
         .to_string(),
         chlmps_version: env!("CARGO_PKG_VERSION").to_string(),
+        provenance,
         case_name: case.case.name.clone(),
         case_file: args.case.display().to_string(),
         scheme: outcome.scheme,

@@ -184,6 +184,26 @@ impl Petsc {
         Ok(petsc)
     }
 
+    /// The PETSc library this process runs with, as `PetscGetVersion` spells it (e.g.
+    /// `Petsc Release Version 3.18.5, Mar 03, 2023`), and the hypre version of PETSc's
+    /// build (`petscpkg_version.h`: PETSc links the hypre it was configured with).
+    pub fn library_versions(&self) -> Result<(String, String)> {
+        let mut buffer = [0 as c_char; 256];
+        // SAFETY: PETSc writes at most `len` bytes, NUL-terminated, into the buffer.
+        check("PetscGetVersion", unsafe {
+            ffi::PetscGetVersion(buffer.as_mut_ptr(), buffer.len())
+        })?;
+        // the buffer is zeroed and PETSc terminates what it writes
+        let petsc = from_c(buffer.as_ptr()).trim().to_string();
+        let hypre = format!(
+            "{}.{}.{}",
+            ffi::PETSC_PKG_HYPRE_VERSION_MAJOR,
+            ffi::PETSC_PKG_HYPRE_VERSION_MINOR,
+            ffi::PETSC_PKG_HYPRE_VERSION_SUBMINOR
+        );
+        Ok((petsc, hypre))
+    }
+
     /// When the warning about unused options is printed: after the first solve, or only by
     /// [`Petsc::unused_options_at_end`]. Set it before the first solve.
     pub fn warn_unused_options(&self, when: UnusedOptionsWarning) {

@@ -1,1 +1,2 @@
 #include <petscksp.h>
+#include <petscpkg_version.h>
