@@ -201,6 +201,39 @@ fn a_restart_of_a_case_without_checkpoints_gives_one_message_and_exit_2() {
     assert_no_output(&out);
 }
 
+#[test]
+fn max_steps_needs_a_flow_case_and_at_least_one_step() {
+    let dir = scratch_dir("bad-max-steps");
+    let out = dir.join("out");
+    let out_str = out.display().to_string();
+    let case = "cases/diffusion-L10.toml";
+    let finished = mpirun(
+        2,
+        &["run", case, "--out", &out_str, "--max-steps", "3"],
+        LIMIT,
+    );
+    assert_eq!(finished.code, Some(2), "{}", finished.describe());
+    assert!(finished.survivors.is_empty(), "{}", finished.describe());
+    let needles = [
+        "--max-steps applies to flow cases only",
+        "\"unit-square\" run ends",
+    ];
+    assert_one_message(&finished, &format!("{case}: "), &needles);
+    assert_no_output(&out);
+    // a run of no step is refused before anything starts (clap's usage error, exit 2)
+    let jet = "cases/jet-coarse.toml";
+    let finished = chlmps(&["run", jet, "--out", &out_str, "--max-steps", "0"], LIMIT);
+    assert_eq!(finished.code, Some(2), "{}", finished.describe());
+    assert!(
+        finished
+            .stderr
+            .contains("expected a whole number of steps, at least 1, got \"0\""),
+        "{}",
+        finished.describe()
+    );
+    assert_no_output(&out);
+}
+
 /// `chlmps run cases/poisson.toml` on 2 ranks with extra PETSc options.
 fn poisson_with(tag: &str, options: &[&str]) -> (Finished, std::path::PathBuf) {
     let dir = scratch_dir(tag);

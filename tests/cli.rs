@@ -245,3 +245,42 @@ fn operators_prints_the_lattice_table_and_the_accuracy_report() {
         assert_eq!(cells, markdown, "re = {re}");
     }
 }
+
+/// A run whose stdout is closed early (piped into `head`, a `less` that was quit) goes on to
+/// its end: no abort on SIGPIPE (PETSc's signal handler is off), no panic on the failed write.
+#[test]
+fn a_run_goes_on_when_its_stdout_is_closed() {
+    let dir = scratch_dir("cli-closed-stdout");
+    let out = dir.join("out");
+    let mut child = std::process::Command::new(common::chlmps_binary())
+        .args([
+            "run",
+            "cases/jet-coarse.toml",
+            "--max-steps",
+            "300",
+            "--out",
+        ])
+        .arg(&out)
+        .env("CHLMPS_PROGRESS", "lines")
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .current_dir(common::repo_root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start chlmps");
+    // read the first progress line, then close the pipe, as `head -1` does
+    let mut stdout = std::io::BufReader::new(child.stdout.take().unwrap());
+    let mut first = String::new();
+    std::io::BufRead::read_line(&mut stdout, &mut first).unwrap();
+    assert!(first.starts_with("step"), "{first}");
+    drop(stdout);
+    let (status, timed_out, _) = common::wait_with_limit(&mut child, LIMIT, false);
+    let mut stderr = String::new();
+    let _ = std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr);
+    assert!(!timed_out, "{stderr}");
+    assert_eq!(status.code(), Some(0), "{stderr}");
+    let summary = common::read_summary(&out);
+    assert_eq!(summary["status"], "stopped-at-step-limit");
+    assert_eq!(summary["steps"], 300);
+}

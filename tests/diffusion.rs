@@ -6,6 +6,7 @@ mod common;
 
 use common::{mpirun, read_summary, repo_root, scratch_dir, write_case};
 use serde_json::Value;
+use std::path::Path;
 use std::time::Duration;
 
 const LIMIT: Duration = Duration::from_secs(120);
@@ -80,6 +81,7 @@ fn run(divisions: u32, scheme: &str, ranks: usize) -> Value {
     assert_eq!(finished.code, Some(0), "{}", finished.describe());
     let summary = read_summary(&out);
     assert_eq!(summary["status"], "complete");
+    check_centre_probe(&out, &summary);
     assert_eq!(summary["ranks"], ranks);
     assert_eq!(summary["results"]["divisions"], divisions);
     assert_eq!(summary["results"]["scheme"], scheme);
@@ -88,6 +90,43 @@ fn run(divisions: u32, scheme: &str, ranks: usize) -> Value {
         (divisions - 1) * (divisions - 1)
     );
     summary
+}
+
+/// The case's probe `centre` (a scalar probe at (0.5, 0.5), a lattice node) is recorded at
+/// every step of the march (`probe_interval` 0): one row per step, the first at t = dt, the
+/// last equal to that node's phi in `solution.csv`.
+fn check_centre_probe(out: &Path, summary: &Value) {
+    let probes = std::fs::read_to_string(out.join("probes.csv")).expect("probes.csv");
+    let mut lines = probes.lines();
+    assert_eq!(lines.next(), Some("time,centre.scalar"));
+    let rows: Vec<(f64, f64)> = lines
+        .map(|line| {
+            let (t, phi) = line.split_once(',').expect("two columns");
+            (t.parse().unwrap(), phi.parse().unwrap())
+        })
+        .collect();
+    assert_eq!(rows.len() as u64, summary["steps"].as_u64().unwrap());
+    let dt = rows[1].0 - rows[0].0;
+    assert!(
+        (rows[0].0 - dt).abs() < 1e-12,
+        "first sample at t = dt: {rows:?}"
+    );
+    let solution = std::fs::read_to_string(out.join("solution.csv")).expect("solution.csv");
+    let centre: f64 = solution
+        .lines()
+        .skip(1)
+        .map(|line| {
+            line.split(',')
+                .map(|v| v.parse::<f64>().unwrap())
+                .collect::<Vec<_>>()
+        })
+        .find(|v| (v[1] - 0.5).abs() < 1e-9 && (v[2] - 0.5).abs() < 1e-9)
+        .expect("a node at the centre")[3];
+    let last = rows.last().unwrap().1;
+    assert!(
+        (last - centre).abs() <= 1e-8 * centre.abs(),
+        "last probe sample {last:e}, solution.csv {centre:e}"
+    );
 }
 
 fn steady_rmse(summary: &Value, scheme: &str) -> f64 {

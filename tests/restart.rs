@@ -275,7 +275,21 @@ fn ranks_running(marker: &str) -> Vec<u32> {
 
 #[test]
 fn sigterm_to_one_rank_stops_all_with_a_checkpoint_and_an_interrupted_summary() {
-    let dir = scratch_dir("restart-sigterm");
+    signal_to_one_rank_stops_all("TERM");
+}
+
+/// A hang-up (the terminal or ssh session gone) and a batch scheduler's warning signal stop
+/// the run as SIGTERM does (PETSc's own handler, which would abort the job, is off).
+#[test]
+fn sighup_and_sigusr1_stop_a_run_as_sigterm_does() {
+    signal_to_one_rank_stops_all("HUP");
+    signal_to_one_rank_stops_all("USR1");
+}
+
+/// `SIG{signal}` to rank 1 of a 2-rank run, after its first step: both ranks stop after the
+/// same step, exit 5, with a checkpoint that continues and a summary that names the signal.
+fn signal_to_one_rank_stops_all(signal: &str) {
+    let dir = scratch_dir(&format!("restart-sig{}", signal.to_lowercase()));
     // long enough never to end by itself within the test
     let case = write_case(
         &dir,
@@ -337,7 +351,7 @@ fn sigterm_to_one_rank_stops_all_with_a_checkpoint_and_an_interrupted_summary() 
     };
     assert_eq!(ranks.len(), 2, "rank processes {ranks:?}");
     let status = Command::new("kill")
-        .args(["-TERM", &ranks[1].to_string()])
+        .args([&format!("-{signal}"), &ranks[1].to_string()])
         .status()
         .unwrap();
     assert!(status.success());
@@ -349,16 +363,22 @@ fn sigterm_to_one_rank_stops_all_with_a_checkpoint_and_an_interrupted_summary() 
     let rest: Vec<String> = lines.try_iter().collect();
     assert!(
         !timed_out && survivors.is_empty(),
-        "the job did not end within {LIMIT:?} of SIGTERM (killed; survivors {survivors:?}); \
+        "the job did not end within {LIMIT:?} of SIG{signal} (killed; survivors {survivors:?}); \
          stdout {rest:?}\nstderr {stderr}"
     );
     assert_eq!(code, Some(5), "stdout {rest:?}\nstderr {stderr}");
-    assert!(stderr.contains("interrupted by SIGTERM"), "{stderr}");
+    assert!(
+        stderr.contains(&format!("interrupted by SIG{signal}")),
+        "{stderr}"
+    );
     // a tank can be continued, and is told how
     assert!(stderr.contains("continue with --restart"), "{stderr}");
     let summary = read_summary(&out);
     assert_eq!(summary["status"], "interrupted");
-    assert_eq!(summary["results"]["interrupted_by"], "SIGTERM");
+    assert_eq!(
+        summary["results"]["interrupted_by"],
+        format!("SIG{signal}").as_str()
+    );
     let steps = summary["steps"].as_u64().unwrap() as usize;
     assert_eq!(summary["results"]["checkpoint_step"], steps);
     assert!(steps >= 1);
@@ -379,7 +399,7 @@ fn sigterm_to_one_rank_stops_all_with_a_checkpoint_and_an_interrupted_summary() 
     assert_eq!(resumed["steps"], steps + 2);
     assert_eq!(resumed["results"]["restart_step"], steps);
     eprintln!(
-        "SIGTERM after step {steps}: checkpoint restarted to step {}",
+        "SIG{signal} after step {steps}: checkpoint restarted to step {}",
         steps + 2
     );
 }

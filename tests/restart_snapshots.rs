@@ -9,7 +9,7 @@
 
 mod common;
 
-use common::{mpirun, scratch_dir, write_case};
+use common::{mpirun, read_summary, scratch_dir, write_case};
 use std::path::Path;
 use std::time::Duration;
 
@@ -133,6 +133,56 @@ fn a_restart_into_another_directory_lists_every_snapshot_where_it_is() {
         [1, 6, 10, 11, 16, 20],
         "the restart's snapshots"
     );
+}
+
+/// A restart into another directory that stops (`--max-steps`) before a snapshot of its own
+/// still leaves the whole series there: the first run's snapshots, in a PVD of its own.
+#[test]
+fn a_restart_that_writes_no_snapshot_still_lists_the_earlier_ones() {
+    let dir = scratch_dir("restart-snapshots-none");
+    // snapshots after step 1, then 7.5 ms after the last: steps 1, 9, the end (10), next 17
+    let sparse = |steps| case_text(steps).replace("interval = 0.005", "interval = 0.0075");
+    let first_case = write_case(&dir, "first.toml", &sparse(10));
+    let longer_case = write_case(&dir, "longer.toml", &sparse(20));
+    let (first, short) = (dir.join("first"), dir.join("elsewhere").join("short"));
+    let first_out = first.display().to_string();
+    let run = mpirun(
+        2,
+        &["run", &first_case, "--out", &first_out, "--quiet"],
+        LIMIT,
+    );
+    assert_eq!(run.code, Some(0), "{}", run.describe());
+    assert_eq!(
+        steps_of(&pvd_times(&first.join("snapshots.pvd"))),
+        [1, 9, 10]
+    );
+    let checkpoint = first.join("checkpoint.bin").display().to_string();
+    let short_out = short.display().to_string();
+    let args = [
+        "run",
+        &longer_case,
+        "--out",
+        &short_out,
+        "--restart",
+        &checkpoint,
+        "--max-steps",
+        "13",
+        "--quiet",
+    ];
+    let finished = mpirun(2, &args, LIMIT);
+    assert_eq!(finished.code, Some(0), "{}", finished.describe());
+    assert_eq!(read_summary(&short)["steps"], 13);
+    let listed = pvd_files(&short.join("snapshots.pvd"));
+    assert_eq!(
+        steps_of(&pvd_times(&short.join("snapshots.pvd"))),
+        [1, 9, 10]
+    );
+    for (old, rebased) in pvd_files(&first.join("snapshots.pvd")).iter().zip(&listed) {
+        assert_eq!(
+            first.join(old).canonicalize().unwrap(),
+            short.join(rebased).canonicalize().unwrap()
+        );
+    }
 }
 
 #[test]

@@ -75,6 +75,13 @@ fn schema_error(map: &SourceMap, file: &str, error: &toml::de::Error) -> CaseErr
             join(&table_path, name)
         };
         (field, format!("unknown field{rest}"))
+    } else if message.starts_with("invalid type:") && message.contains("internally tagged enum") {
+        // e.g. `gravity = "none"` for `gravity = { kind = "none" }`: serde names its enum
+        let reason = format!(
+            "must be a table with its kind, e.g. {{ kind = \"...\", ... }} (README \"Case \
+             files\"); serde: {message}"
+        );
+        (table_path, reason)
     } else {
         (table_path, message.to_string())
     };

@@ -315,7 +315,8 @@ impl Default for Shifting {
 pub enum TimeMode {
     /// Run to `end`.
     Transient,
-    /// Run until steady (see `steady_tolerance`), or to `end` at the latest.
+    /// Run until steady (see `steady_tolerance`), or to `end` at the latest: the diffusion
+    /// problem only (a flow case with it is refused).
     Steady,
 }
 
@@ -335,8 +336,8 @@ pub struct TimeControl {
     /// Transient or steady. Default: `"transient"`.
     #[serde(default = "default_time_mode")]
     pub mode: TimeMode,
-    /// Steady mode only: stop when the largest change of the solved field (pressure, or
-    /// phi) over a step, divided by dt, falls below this (field units per second), > 0.
+    /// Steady mode only: stop when the largest change of phi over a step, divided by dt,
+    /// falls below this (per second), > 0.
     /// Default: 1e-8.
     #[serde(default = "default_steady_tolerance")]
     pub steady_tolerance: f64,

@@ -311,6 +311,12 @@ fn snapshots_and_checkpoints_are_refused_where_no_flow_writes_them() {
             "cases/x.toml:12:20: output.checkpoint_steps: a checkpoint applies to flow cases only (tank, jet, dam-break, elliptical-drop), not to geometry kind \"unit-square\"",
         ]
     );
+    // the interval alone (it sets when snapshots are written) is refused too
+    let interval = square.replace("snapshots = true\ncheckpoint_steps = 5\n", "");
+    assert_eq!(
+        issue_lines(&error_of(&interval)),
+        ["cases/x.toml:10:12: output.interval: the snapshot interval applies to flow cases only (tank, jet, dam-break, elliptical-drop), not to geometry kind \"unit-square\""]
+    );
     // The tank takes both.
     let tank = format!("{BASE}[output]\ninterval = 0.1\nsnapshots = true\ncheckpoint_steps = 5\n");
     assert!(Case::from_str(&tank, Path::new(FILE)).is_ok());
@@ -337,4 +343,29 @@ fn all_problems_are_collected_in_document_order() {
             column: 6
         })
     );
+}
+
+#[test]
+fn steady_mode_and_a_jet_too_close_to_its_plate_are_refused() {
+    // only the diffusion march stops at a steady state: a tank would run to time.end anyway
+    assert_eq!(
+        message(&with_line(15, "dt_max = 2e-5\nmode = \"steady\"")),
+        "cases/x.toml:16:8: time.mode: \"steady\" applies to the diffusion problem (geometry \
+         kind \"unit-square\") only; a \"tank\" run ends at time.end: use \"transient\""
+    );
+    let jet = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/jet-coarse.toml"),
+    )
+    .unwrap();
+    let from = "plate_distance = 0.5 ";
+    assert_eq!(jet.matches(from).count(), 1);
+    // d0 = 10 mm, re = 2.4 d0: the inflow's lowest row and the plate's top row are D + d0
+    // apart, and no support may reach both, so D > 2 re - d0 = 38 mm
+    let too_close = jet.replace(from, "plate_distance = 0.038 ");
+    assert!(message(&too_close).contains(
+        "geometry.plate_distance: must be > 2 re - d0 = 0.038 (no particle's support may reach \
+         both the inflow and the plate), got 0.038"
+    ));
+    let clear = jet.replace(from, "plate_distance = 0.039 ");
+    assert!(Case::from_str(&clear, Path::new(FILE)).is_ok());
 }

@@ -9,7 +9,7 @@ use super::geometry::{
     UnitSquareGeometry,
 };
 use super::physics::Gravity;
-use super::schema::{Case, HsDivergence, ProbeQuantity};
+use super::schema::{Case, HsDivergence, ProbeQuantity, TimeMode};
 
 /// A value that fails a check, without a place in a file.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -35,7 +35,9 @@ impl Checker {
     }
 
     fn positive(&mut self, field: &str, value: f64) {
-        if !(value.is_finite() && value > 0.0) {
+        if value.is_infinite() && value > 0.0 {
+            self.fail(field, "must be a finite number > 0, got inf");
+        } else if !(value.is_finite() && value > 0.0) {
             self.fail(field, format!("must be > 0, got {}", Num(value)));
         }
     }
@@ -294,6 +296,22 @@ fn check_jet(check: &mut Checker, jet: &JetGeometry, d0: f64, re_over_d0: f64) {
     if jet.inflow_layers == 0 {
         check.fail("geometry.inflow_layers", "must be >= 1, got 0");
     }
+    // The inflow moves at the jet velocity whatever the flow below it: no particle's support
+    // may reach both its lowest row (y = D + d0/2) and the plate's top row (y = -d0/2), or
+    // the prescribed motion presses on the plate through a single support (D = d0 gave
+    // 32 m/s and a thousand times rho U^2 / 2). So D + d0 > 2 re.
+    let closest = 2.0 * re_over_d0 * d0 - d0;
+    if jet.plate_distance.is_finite() && jet.plate_distance <= closest {
+        check.fail(
+            "geometry.plate_distance",
+            format!(
+                "must be > 2 re - d0 = {} (no particle's support may reach both the inflow \
+                 and the plate), got {}",
+                Num(closest),
+                Num(jet.plate_distance)
+            ),
+        );
+    }
     check.multiple_of_spacing("geometry.jet_width", jet.jet_width, d0);
     check.multiple_of_spacing("geometry.plate_length", jet.plate_length, d0);
     check_layers(check, jet.wall_layers, jet.dummy_layers, re_over_d0);
@@ -458,6 +476,18 @@ fn check_time(check: &mut Checker, case: &Case) {
         check.fail("time.courant", reason);
     }
     check.positive("time.steady_tolerance", time.steady_tolerance);
+    // only the diffusion march stops at a steady state (src/scenarios/diffusion.rs); a flow
+    // run that accepted the mode would run to time.end regardless
+    if time.mode == TimeMode::Steady && !matches!(case.geometry, Geometry::UnitSquare(_)) {
+        let kind = case.geometry.kind_name();
+        check.fail(
+            "time.mode",
+            format!(
+                "\"steady\" applies to the diffusion problem (geometry kind \"unit-square\") \
+                 only; a \"{kind}\" run ends at time.end: use \"transient\""
+            ),
+        );
+    }
 }
 
 fn check_initial(check: &mut Checker, case: &Case) {
@@ -546,13 +576,16 @@ fn check_output(check: &mut Checker, case: &Case) {
             "needs output.interval > 0 (0 means no output)",
         );
     }
-    // Snapshots and checkpoints are written by the particle flows only: a diffusion or grid
-    // case that asks for them would silently get neither.
+    // Snapshots (and their interval) and checkpoints are written by the particle flows
+    // only: a diffusion or grid case that asks for them would silently get none.
     if !case.geometry.is_flow() {
         let kind = case.geometry.kind_name();
         let flow_only = |field: &str| {
             format!("{field} applies to flow cases only (tank, jet, dam-break, elliptical-drop), not to geometry kind \"{kind}\"")
         };
+        if output.interval > 0.0 && !output.snapshots {
+            check.fail("output.interval", flow_only("the snapshot interval"));
+        }
         if output.snapshots {
             check.fail("output.snapshots", flow_only("snapshots = true"));
         }

@@ -1,9 +1,12 @@
-//! SIGINT and SIGTERM during a flow run: the handler only sets a flag (signal-hook); the
-//! time loop reads it once per step and, through a reduction over every rank, all ranks stop
-//! after the same step, write a checkpoint and a summary with status `interrupted`. A second
-//! signal while the flag is already set ends the process at once (the default action).
+//! SIGINT, SIGTERM, SIGHUP (the terminal or ssh session gone), SIGUSR1 and SIGUSR2 (what batch
+//! schedulers send ahead of a time limit, e.g. Slurm's `--signal=USR1@120`) during a flow
+//! run: the handler only sets a flag (signal-hook); the time loop reads it once per step and,
+//! through a reduction over every rank, all ranks stop after the same step, write a
+//! checkpoint and a summary with status `interrupted`. A second signal while the flag is
+//! already set ends the process at once (the default action). PETSc's own signal handler is
+//! off (`-no_signal_handler`, src/cli/run.rs), or it would abort the job on the last three.
 
-use signal_hook::consts::{SIGINT, SIGTERM};
+use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM, SIGUSR1, SIGUSR2};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 
@@ -15,10 +18,13 @@ pub struct StopRequest {
 }
 
 impl StopRequest {
-    /// Installs the handlers for SIGINT and SIGTERM.
+    /// The signals that stop a flow run with a checkpoint.
+    pub const SIGNALS: [i32; 5] = [SIGINT, SIGTERM, SIGHUP, SIGUSR1, SIGUSR2];
+
+    /// Installs the handlers for [`StopRequest::SIGNALS`].
     pub fn install() -> std::io::Result<StopRequest> {
         let request = StopRequest::never();
-        for signal in [SIGINT, SIGTERM] {
+        for signal in StopRequest::SIGNALS {
             signal_hook::flag::register_conditional_shutdown(signal, 1, request.stop.clone())?;
             signal_hook::flag::register_usize(signal, request.signal.clone(), signal as usize)?;
             signal_hook::flag::register(signal, request.stop.clone())?;
@@ -34,7 +40,7 @@ impl StopRequest {
         }
     }
 
-    /// Whether this process received SIGINT or SIGTERM.
+    /// Whether this process received one of [`StopRequest::SIGNALS`].
     pub fn requested(&self) -> bool {
         self.stop.load(Ordering::SeqCst)
     }
@@ -49,6 +55,9 @@ impl StopRequest {
         match number {
             SIGINT => "SIGINT",
             SIGTERM => "SIGTERM",
+            SIGHUP => "SIGHUP",
+            SIGUSR1 => "SIGUSR1",
+            SIGUSR2 => "SIGUSR2",
             _ => "a signal",
         }
     }

@@ -127,7 +127,8 @@ fn decomposition_lines(points: &[Vector], ranks: usize, rule: AxisRule, width: f
         .filter(|(&o, _)| o > 0)
         .map(|(&o, &h)| h as f64 / o as f64)
         .fold(0.0, f64::max);
-    vec![
+    let empty = owned.iter().filter(|&&o| o == 0).count();
+    let mut lines = vec![
         format!(
             "decomposition on {ranks} ranks at t = 0 ({}): cuts {}",
             rule.describe(),
@@ -148,29 +149,39 @@ fn decomposition_lines(points: &[Vector], ranks: usize, rule: AxisRule, width: f
         ),
         format!("  particles per rank: {owned:?}"),
         format!("  halo copies per rank: {halo:?}"),
-    ]
+    ];
+    if empty > 0 {
+        lines.push(format!(
+            "  warning: {empty} of the {ranks} ranks own no particle at t = 0 ({} particles in \
+             all): they have nothing to compute until the flow or a rebalance brings some",
+            points.len()
+        ));
+    }
+    lines
 }
 
 /// Validates the case at `path`, builds its initial state and prints a summary; with
 /// `ranks = Some((N, rule))` also the decomposition over N ranks.
 pub fn check(path: &Path, ranks: Option<(usize, AxisRule)>) -> Result<(), Failure> {
     let case = Case::load(path).map_err(|e| Failure::Input(e.to_string()))?;
-    println!("{}: valid", path.display());
+    crate::say!("{}: valid", path.display());
     for line in case.summary_lines() {
-        println!("  {line}");
+        crate::say!("  {line}");
     }
     match &case.geometry {
         Geometry::GridPoisson(grid) => {
             let m = grid.cells as usize - 1;
-            println!("  unknowns: {}", m * m);
+            crate::say!("  unknowns: {}", m * m);
             if ranks.is_some() {
-                println!("  --ranks: a grid Poisson case has no particles; PETSc splits its rows");
+                crate::say!(
+                    "  --ranks: a grid Poisson case has no particles; PETSc splits its rows"
+                );
             }
         }
         Geometry::UnitSquare(square) => {
             let lattice = diffusion::build_lattice(square);
             let counts = count_kinds(&lattice.particles.kind);
-            println!(
+            crate::say!(
                 "  initial particles: {} ({counts:?}), unknowns {}",
                 lattice.particles.len(),
                 lattice.unknowns
@@ -178,7 +189,7 @@ pub fn check(path: &Path, ranks: Option<(usize, AxisRule)>) -> Result<(), Failur
             if let Some((n, rule)) = ranks {
                 let width = diffusion::halo_width(&case, lattice.spacing);
                 for line in decomposition_lines(&lattice.particles.position, n, rule, width) {
-                    println!("  {line}");
+                    crate::say!("  {line}");
                 }
             }
         }
@@ -189,20 +200,20 @@ pub fn check(path: &Path, ranks: Option<(usize, AxisRule)>) -> Result<(), Failur
             let initial = crate::geometry::build_initial(&case).map_err(Failure::Input)?;
             let lines = crate::geometry::summary::check_lines(&case, &initial);
             for line in with_sampled_particles(lines, &case, &initial) {
-                println!("  {line}");
+                crate::say!("  {line}");
             }
             if let Some((n, rule)) = ranks {
                 let width = FluidModel::from_case(&case).halo_width();
                 let points = &initial.particles.position;
                 for line in decomposition_lines(points, n, rule, width) {
-                    println!("  {line}");
+                    crate::say!("  {line}");
                 }
             }
         }
     }
-    println!("  solver: {}", default_solver(&case));
+    crate::say!("  solver: {}", default_solver(&case));
     if !case.petsc.options.trim().is_empty() {
-        println!("  case-file PETSc options: {}", case.petsc.options.trim());
+        crate::say!("  case-file PETSc options: {}", case.petsc.options.trim());
     }
     Ok(())
 }

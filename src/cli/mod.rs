@@ -5,7 +5,8 @@
 //! that does not fit, or PETSc options that the pressure solver's `KSPSetFromOptions`
 //! rejects), reported once by rank 0, every rank exiting cleanly since every rank reads the
 //! same input; 1 an I/O failure; 3 any other PETSc error; 4 a diverged or blown-up run;
-//! 5 a flow run stopped by SIGINT or SIGTERM after writing its checkpoint and a summary with
+//! 5 a flow run stopped by SIGINT, SIGTERM, SIGHUP, SIGUSR1 or SIGUSR2 after writing its
+//! checkpoint and a summary with
 //! status `interrupted` (every rank stops at the same step). A diverged KSP solve is also collective (the
 //! converged reason comes from global norms, the same on every rank): reported once, clean
 //! exit. Any other runtime failure on more than one rank ends with `MPI_Abort`, so that no
@@ -93,7 +94,7 @@ struct RunArgs {
     /// Flow cases: stop after step N even before `time.end` (summary.json's status then
     /// reads `stopped-at-step-limit`); steps count from t = 0, a restart's included. For
     /// benchmarks.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = at_least_one_step)]
     max_steps: Option<usize>,
     /// Flow cases: time the last M steps (summary.json's `results.step_timing`).
     #[arg(long, value_name = "M", default_value_t = crate::scenarios::flow_meter::DEFAULT_TIMED_STEPS)]
@@ -110,6 +111,16 @@ struct RunArgs {
     /// checkpoint's rank count keeps the checkpoint's cuts until the next rebalance.
     #[arg(long, value_enum, value_name = "HOW", default_value = "bisection")]
     decomposition: crate::domain::AxisRule,
+}
+
+/// `--max-steps`: a whole number of steps, at least 1 (a run of no step is no run).
+fn at_least_one_step(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(steps) if steps >= 1 => Ok(steps),
+        _ => Err(format!(
+            "expected a whole number of steps, at least 1, got {text:?}"
+        )),
+    }
 }
 
 /// `--peer-timeout`: a number of seconds above 0 that a `Duration` holds.

@@ -41,6 +41,16 @@ pub fn plot_command(args: &PlotArgs) -> i32 {
         );
         return 2;
     }
+    // the image backend would report a missing directory in its own Debug form
+    let parent = args.out.parent().filter(|p| !p.as_os_str().is_empty());
+    if let Some(parent) = parent.filter(|p| !p.is_dir()) {
+        eprintln!(
+            "error: --out {}: the directory {} does not exist",
+            args.out.display(),
+            parent.display()
+        );
+        return 1;
+    }
     let window = TimeWindow {
         from: args.from,
         to: args.to,
@@ -48,7 +58,7 @@ pub fn plot_command(args: &PlotArgs) -> i32 {
     };
     match plot_runs(&args.runs, &args.out, args.probe.as_deref(), window) {
         Ok(()) => {
-            println!("plot: {}", args.out.display());
+            crate::say!("plot: {}", args.out.display());
             0
         }
         Err(error) => {

@@ -58,6 +58,12 @@ pub fn run_command(args: &RunArgs, petsc_cli_options: &[String]) -> i32 {
 /// and both win over the code defaults that each solver sets before `KSPSetFromOptions`.
 ///
 /// The case file's string is split on whitespace (no quoting).
+///
+/// First of all comes `-no_signal_handler`: PETSc's handler turns SIGHUP, SIGUSR1/2 (a batch
+/// scheduler's warning before the time limit) and SIGPIPE (stdout piped into `head`) into
+/// an `MPI_Abort` without a checkpoint; without it the flow runs stop at those as at SIGTERM
+/// (src/checkpoint/signals.rs) and a closed stdout is ignored. A crash (SIGSEGV, SIGBUS) then
+/// ends the rank by the system's default, and `mpirun` ends the others.
 pub fn petsc_argv(petsc_cli: &[String], case_options: &str) -> Vec<String> {
     let mut argv = Vec::with_capacity(petsc_cli.len() + 8);
     argv.push(
@@ -66,6 +72,7 @@ pub fn petsc_argv(petsc_cli: &[String], case_options: &str) -> Vec<String> {
             .cloned()
             .unwrap_or_else(|| "chlmps".to_string()),
     );
+    argv.push("-no_signal_handler".to_string());
     argv.extend(case_options.split_whitespace().map(str::to_string));
     argv.extend(petsc_cli.iter().skip(1).cloned());
     argv
@@ -94,11 +101,20 @@ fn options_failure(failure: Failure, sources: &OptionSources) -> Failure {
 }
 
 /// Reads the `--restart` checkpoint (every rank) before anything is written: a checkpoint of
-/// another case or build, or a case type that cannot be continued, is bad input.
+/// another case or build, or a case type that cannot be continued, is bad input (and so is
+/// `--max-steps` for a case that has no flow steps to count).
 fn read_restart(
     case: &Case,
     args: &RunArgs,
 ) -> Result<Option<(String, checkpoint::Checkpoint)>, Failure> {
+    if args.max_steps.is_some() && !case.geometry.is_flow() {
+        return Err(Failure::Input(format!(
+            "{}: --max-steps applies to flow cases only (tank, jet, dam-break and \
+             elliptical-drop geometries); a \"{}\" run ends at time.end (or when steady)",
+            args.case.display(),
+            case.geometry.kind_name()
+        )));
+    }
     let Some(path) = &args.restart else {
         return Ok(None);
     };
@@ -160,7 +176,7 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
     );
     if help {
         if rank0 {
-            println!("-help: PETSc's help printed; the case was not run");
+            crate::say!("-help: PETSc's help printed; the case was not run");
         }
         return Ok(());
     }
@@ -178,7 +194,7 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
             .map(|(_, checkpoint)| checkpoint.state.step);
         let removed = output_dir::prepare(&out_dir, checkpoint_step.filter(|_| continuing))?;
         if !removed.is_empty() && !args.quiet {
-            println!(
+            crate::say!(
                 "{}: removed an earlier run's results: {}",
                 out_dir.display(),
                 removed.join(", ")
@@ -187,7 +203,7 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
         provenance::write_case_copy(&out_dir, &case_text)?;
         let kept_checkpoint = out_dir.join(output_dir::CHECKPOINT);
         if !continuing && kept_checkpoint.is_file() && !args.quiet {
-            println!(
+            crate::say!(
                 "{}: kept, from an earlier run (continue it with --restart; this run replaces \
                  it only at its own first checkpoint)",
                 kept_checkpoint.display()
@@ -232,9 +248,9 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
         let plot = output_dir::finish(&out_dir, &summary, with_plot)?;
         if !args.quiet {
             if let Some(plot) = plot {
-                println!("plot: {}", plot.display());
+                crate::say!("plot: {}", plot.display());
             }
-            println!("results: {}", out_dir.join("summary.json").display());
+            crate::say!("results: {}", out_dir.join("summary.json").display());
         }
     }
     match interrupted {
@@ -277,7 +293,7 @@ fn run_scenario(
             })?;
             let result = grid_poisson::solve(world, geometry, &mut solver, phases)?;
             if show {
-                println!(
+                crate::say!(
                     "grid-poisson {} x {} cells, {} unknowns on {} ranks: {} iterations ({}), \
                      max error {:.3e}, rms error {:.3e}",
                     geometry.cells,
@@ -320,7 +336,7 @@ fn run_scenario(
             })?;
             progress.finish();
             if show {
-                println!(
+                crate::say!(
                     "diffusion L/D = {}: {} steps to t = {:.3} s, RMSE {:.6e} ({}; paper {})",
                     result.divisions,
                     result.march_steps,
@@ -332,7 +348,7 @@ fn run_scenario(
                         .map_or("-".to_string(), |p| format!("{p:.6e}"))
                 );
                 for row in &result.steady {
-                    println!(
+                    crate::say!(
                         "  steady solve {:>16}: RMSE {:.6e}  paper {}",
                         row.scheme.name(),
                         row.rmse,
@@ -373,6 +389,7 @@ fn run_scenario(
                 decomposition: args.decomposition,
             };
             let mut progress = Progress::new(show);
+            progress.stop_at_step(args.max_steps);
             let mut iterations = Vec::new();
             let flow_result = flow::run(
                 world,
@@ -392,7 +409,7 @@ fn run_scenario(
                 FlowFailure::Io(message) => Failure::Io(message),
             })?;
             if show {
-                println!(
+                crate::say!(
                     "{}: {} steps to t = {:.4} s, {} particles, max speed {:.3} m/s",
                     result.scheme,
                     result.steps,
@@ -402,7 +419,7 @@ fn run_scenario(
                 );
                 let window = mean_window(result.simulated_time);
                 for probe in &result.probes {
-                    println!(
+                    crate::say!(
                         "  probe {}: RMSE vs analytic {}  mean {:.4} over {window}  max |n/n0 - 1| {}",
                         probe.name,
                         probe.rmse_vs_analytic.map_or("-".into(), |v| format!("{v:.3}")),
@@ -410,11 +427,11 @@ fn run_scenario(
                         probe.max_abs_deviation_from_one.map_or("-".into(), |v| format!("{v:.2e}"))
                     );
                     if let Some(steady) = &probe.steady {
-                        println!("  probe {}: {}", probe.name, steady_line(steady));
+                        crate::say!("  probe {}: {}", probe.name, steady_line(steady));
                     }
                 }
                 if let Some(ledger) = &result.open_boundaries {
-                    println!(
+                    crate::say!(
                         "  particles: {} initial + {} created - {} removed = {} ({})",
                         ledger.initial,
                         ledger.created,
@@ -517,6 +534,7 @@ mod tests {
             argv,
             [
                 "chlmps",
+                "-no_signal_handler",
                 "-ppe_ksp_type",
                 "gmres",
                 "-ppe_pc_type",

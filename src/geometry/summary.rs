@@ -166,8 +166,10 @@ pub fn check_lines(case: &Case, initial: &InitialParticles) -> Vec<String> {
         } else {
             "the Courant bound binds"
         };
+        // an estimate: the run takes u_max from its particles at every step, so a fluid at
+        // rest steps at dt_max until it moves
         lines.push(format!(
-            "time step (eq. 28): dt = min(kappa d0/u_ref, dt_max) = min({}, {}) s = {} s ({binding}); {} steps at dt_max to {} s",
+            "time step (eq. 28), estimated at the reference speed u_ref below: min(kappa d0/u_ref, dt_max) = min({}, {}) s = {} s ({binding}); the run takes u_max from its particles at every step (dt_max while at rest); {} steps if all were dt_max, to {} s",
             significant(bound.courant_dt),
             significant(bound.dt_max),
             significant(bound.dt()),

@@ -18,3 +18,25 @@ pub fn stderr_line(line: &str) {
     bytes.push(b'\n');
     let _ = std::io::stderr().lock().write_all(&bytes);
 }
+
+/// Writes `line` and a newline to stdout, ignoring a closed stdout: a run piped into `head`
+/// or `less` goes on to its end (Rust programs ignore SIGPIPE, and PETSc's signal handler is
+/// off, `-no_signal_handler`: the write fails instead, where `println!` would panic).
+pub fn stdout_line(line: &str) {
+    use std::io::Write;
+    let mut bytes = Vec::with_capacity(line.len() + 1);
+    bytes.extend_from_slice(line.as_bytes());
+    bytes.push(b'\n');
+    let _ = std::io::stdout().lock().write_all(&bytes);
+}
+
+/// `println!` through [`stdout_line`]: a closed stdout is ignored.
+#[macro_export]
+macro_rules! say {
+    () => {
+        $crate::output::stdout_line("")
+    };
+    ($($arg:tt)*) => {
+        $crate::output::stdout_line(&format!($($arg)*))
+    };
+}

@@ -5,10 +5,19 @@
 //! wall time). Under `mpirun` a rank's stdout is a pseudo-terminal whatever `mpirun`'s own
 //! output is, so there (`OMPI_COMM_WORLD_SIZE` or `PMI_SIZE` set) the plain lines are the
 //! default; `CHLMPS_PROGRESS=inline` or `=lines` chooses either way. The ETA uses the rate
-//! since the end of the first step of the run (or of a restart): "-" until then.
+//! since the end of the first step of the run (or of a restart): "-" until then. It is the
+//! sooner of the end time at the simulated-time rate and, under `--max-steps`, the step limit
+//! at the step rate. A closed stdout is ignored ([`crate::output::stdout_line`]).
 
 use std::io::{IsTerminal, Write};
 use std::time::{Duration, Instant};
+
+/// Rewrite the line in place when stdout is a terminal and no MPI launcher started us.
+fn default_in_place() -> bool {
+    std::io::stdout().is_terminal()
+        && std::env::var_os("OMPI_COMM_WORLD_SIZE").is_none()
+        && std::env::var_os("PMI_SIZE").is_none()
+}
 
 pub struct Progress {
     enabled: bool,
@@ -21,7 +30,9 @@ pub struct Progress {
     /// The wall clock and simulated time at the end of the first step since the start (or
     /// the restart): the ETA's rate is measured from there, so that the start-up (case
     /// building, the first preconditioner set-up) does not inflate it.
-    rate_origin: Option<(Instant, f64)>,
+    rate_origin: Option<(Instant, f64, usize)>,
+    /// `--max-steps`: the run stops at this step at the latest.
+    step_limit: Option<usize>,
 }
 
 /// One step's figures for a progress line.
@@ -40,11 +51,14 @@ impl Progress {
         let in_place = match std::env::var("CHLMPS_PROGRESS").as_deref() {
             Ok("inline") => true,
             Ok("lines") => false,
-            _ => {
-                std::io::stdout().is_terminal()
-                    && std::env::var_os("OMPI_COMM_WORLD_SIZE").is_none()
-                    && std::env::var_os("PMI_SIZE").is_none()
+            Ok(other) if enabled => {
+                crate::output::stderr_line(&format!(
+                    "warning: CHLMPS_PROGRESS={other:?} is neither \"inline\" nor \"lines\"; \
+                     ignored"
+                ));
+                default_in_place()
             }
+            _ => default_in_place(),
         };
         Progress {
             enabled,
@@ -53,7 +67,14 @@ impl Progress {
             min_interval: Duration::from_millis(if in_place { 200 } else { 2000 }),
             in_place,
             rate_origin: None,
+            step_limit: None,
         }
+    }
+
+    /// The step the run stops at if `time.end` is not reached first (`--max-steps`), for
+    /// the ETA.
+    pub fn stop_at_step(&mut self, limit: Option<usize>) {
+        self.step_limit = limit;
     }
 
     /// The time stepping starts here (from t = 0 or a checkpoint): the wall clock and the
@@ -66,7 +87,7 @@ impl Progress {
     /// Ends a line rewritten in place, so that what follows starts on its own line.
     pub fn finish(&mut self) {
         if self.enabled && self.in_place && self.last_print.is_some() {
-            println!();
+            crate::say!();
         }
     }
 
@@ -76,7 +97,9 @@ impl Progress {
             return;
         }
         let now = Instant::now();
-        let origin = *self.rate_origin.get_or_insert((now, figures.time));
+        let origin = *self
+            .rate_origin
+            .get_or_insert((now, figures.time, figures.step));
         let due = self
             .last_print
             .is_none_or(|last| now.duration_since(last) >= self.min_interval);
@@ -90,10 +113,17 @@ impl Progress {
             now.duration_since(origin.0).as_secs_f64(),
             figures.time - origin.1,
         );
-        let eta = if done > 0.0 && since > 0.0 && figures.end_time > figures.time {
-            format!("{:.0} s", since * (figures.end_time - figures.time) / done)
-        } else {
-            "-".to_string()
+        let by_time = (done > 0.0 && since > 0.0 && figures.end_time > figures.time)
+            .then(|| since * (figures.end_time - figures.time) / done);
+        let steps_done = figures.step.saturating_sub(origin.2);
+        let by_steps = self
+            .step_limit
+            .filter(|&limit| limit > figures.step && steps_done > 0 && since > 0.0)
+            .map(|limit| since * (limit - figures.step) as f64 / steps_done as f64);
+        let eta = match (by_time, by_steps) {
+            (Some(a), Some(b)) => format!("{:.0} s", a.min(b)),
+            (Some(a), None) | (None, Some(a)) => format!("{a:.0} s"),
+            (None, None) => "-".to_string(),
         };
         let line = format!(
             "step {:>7}  t {:.4e} / {:.4e} s  dt {:.3e} s  ksp {:>4}  particles {}  wall {:.1} s  ETA {}",
@@ -107,10 +137,10 @@ impl Progress {
             eta
         );
         if self.in_place {
-            print!("\r{line}\x1b[K");
-            let _ = std::io::stdout().flush();
+            let mut stdout = std::io::stdout().lock();
+            let _ = write!(stdout, "\r{line}\x1b[K").and_then(|()| stdout.flush());
         } else {
-            println!("{line}");
+            crate::say!("{line}");
         }
     }
 }

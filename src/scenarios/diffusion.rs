@@ -25,7 +25,8 @@
 //! run). Owned unknowns get contiguous global rows after the rank's offset (exclusive
 //! scan), halo unknowns their owner's row; the Dirichlet values travel as the halo copies' `pressure`. The solution
 //! is written by rank 0 to `solution.csv` (every node, by global id: x, y, phi, the exact
-//! steady phi).
+//! steady phi), and the case's probes, sampled every `output.probe_interval` of the march
+//! as in a flow run, to `probes.csv` (time, then phi at each probe).
 
 use super::diffusion_exact::square_phi;
 use crate::case::{Case, UnitSquareGeometry};
@@ -37,13 +38,16 @@ use crate::operators::laplacian::Laplacian;
 use crate::operators::pnd::LatticeConstants;
 use crate::operators::LaplacianScheme;
 use crate::output::dump::write_particles_csv;
+use crate::output::probes::sample;
 use crate::output::progress::{Progress, StepFigures};
 use crate::particles::{Matrix, ParticleKind, Particles, Vector};
 use crate::petsc::{self, DistVector, Index, KrylovDefaults, Solver};
 use crate::ppe::{assemble_system, ParticleRoles, PoissonSystem, RowScratch};
 use crate::scenarios::flow::FINAL_STATE;
+use crate::scenarios::flow_probes::{write_probe_csv, ProbeSeries};
 use crate::timing::PhaseTimes;
 use mpi::topology::SimpleCommunicator;
+use mpi::traits::Communicator;
 use serde::Serialize;
 use std::io::Write;
 use std::path::Path;
@@ -252,6 +256,34 @@ fn write_solution(
     Ok(())
 }
 
+/// Records the case's probes at time `t` of the march (collective): `march` (the owned
+/// unknowns' particles and their phi) into the particles' `pressure` (the Dirichlet sides
+/// hold their values there already), refreshed in the halo, then each probe sampled as in a
+/// flow run ([`sample`]: the nearest particle, or a fit over the particles within re).
+fn record_probes(
+    case: &Case,
+    series: &mut ProbeSeries,
+    t: f64,
+    march: (&[usize], &[f64]),
+    particles: &mut Particles,
+    operators: &LatticeOperators,
+    domain: &mut MpiDomain,
+) {
+    let (row_particles, phi) = march;
+    for (&i, &value) in row_particles.iter().zip(phi) {
+        particles.pressure[i] = value;
+    }
+    let mut values = std::mem::take(&mut particles.pressure);
+    domain.refresh_halo_f64(particles, &mut values);
+    particles.pressure = values;
+    series.times.push(t);
+    let (kernel, n0) = (&operators.kernel, operators.lattice.n0);
+    for (k, probe) in case.probes.iter().enumerate() {
+        let value = sample(probe, particles, &[], kernel, n0, domain).map_or(f64::NAN, |(_, v)| v);
+        series.values[k].push(value);
+    }
+}
+
 /// Runs the diffusion case: the steady solve of every scheme, then the time march of the
 /// case's scheme, and writes the solution into `out_dir`. KSP iterations of every solve are
 /// appended to `iterations`.
@@ -363,6 +395,8 @@ pub fn run(
     let steady_mode = time.mode == crate::case::TimeMode::Steady;
     let mut rhs_values = vec![0.0; rows.len()];
     let end_time = time.end;
+    let mut probes = ProbeSeries::new(case);
+    let mut next_probe_time = 0.0;
     while t < end_time * (1.0 - 1e-12) && !(steady_mode && rate < time.steady_tolerance) {
         for k in 0..rows.len() {
             rhs_values[k] = boundary_rhs[k] + shift * phi[k];
@@ -381,6 +415,21 @@ pub fn run(
         phi = next;
         step += 1;
         t += dt;
+        if !case.probes.is_empty() && t >= next_probe_time - 1e-15 {
+            next_probe_time = t + case.output.probe_interval;
+            phases.time("output", || {
+                let march = (&system.row_particles[..], &phi[..]);
+                record_probes(
+                    case,
+                    &mut probes,
+                    t,
+                    march,
+                    &mut particles,
+                    &operators,
+                    &mut domain,
+                )
+            });
+        }
         progress.step(
             &StepFigures {
                 step,
@@ -398,6 +447,11 @@ pub fn run(
         particles.pressure[i] = value;
     }
     write_solution(out_dir, geometry.side, domain.gather_owned(&particles))?;
+    if !case.probes.is_empty() && comm.rank() == 0 {
+        write_probe_csv(&out_dir.join("probes.csv"), case, &probes).map_err(|e| {
+            DiffusionFailure::Io(format!("{}: {e}", out_dir.join("probes.csv").display()))
+        })?;
+    }
     let result = DiffusionResult {
         divisions: geometry.divisions,
         particles: total_particles,

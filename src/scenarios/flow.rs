@@ -271,6 +271,12 @@ pub fn run(
             written_in.unwrap_or(Path::new(".")),
             out_dir,
         );
+        // now: the directory holds the whole series even if no snapshot follows
+        if case.output.snapshots && !state.snapshots.is_empty() {
+            write_pvd(out_dir, &state.snapshots).map_err(|e| {
+                FlowFailure::Io(format!("{}: cannot write the PVD: {e}", out_dir.display()))
+            })?;
+        }
     }
     let restart_step = restart.as_ref().map(|_| state.step);
     progress.resume();

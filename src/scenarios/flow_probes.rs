@@ -1,8 +1,8 @@
 //! The probes of a flow run: their time series, the analytical pressure beside them, their
 //! statistics for `summary.json` and `probes.csv`.
 //!
-//! Analytical pressure: in a tank `rho |g_d(t)| (h - y)` (hydrostatic under the case's
-//! gravity); on a jet's plate the stagnation pressure of Bernoulli, `rho U^2 / 2` (871 Pa for
+//! Analytical pressure: in a tank whose water fills its length `rho |g_d(t)| (h - y)`
+//! (hydrostatic under the case's gravity; none for a narrower column, which collapses); on a jet's plate the stagnation pressure of Bernoulli, `rho U^2 / 2` (871 Pa for
 //! §4.3, 500 Pa for §4.4), which the stagnation point reaches once the flow is steady; in the
 //! elliptical drop the exact field `rho P(t) (1 - x^2/a^2 - y^2/b^2)`
 //! ([`super::elliptical_drop`]).
@@ -105,7 +105,9 @@ impl ProbeSeries {
 pub fn analytic_pressure(case: &Case, position: [f64; 2], time: f64) -> Option<f64> {
     let rho = case.physics.density;
     match &case.geometry {
-        Geometry::Tank(tank) => Some(
+        // hydrostatic only where the water fills the tank's length: a narrower column
+        // collapses (a dam break), and its pressure has no closed form
+        Geometry::Tank(tank) if tank.water_column_width() >= tank.length => Some(
             rho * case.physics.gravity.magnitude(time).abs() * (tank.water_depth - position[1]),
         ),
         Geometry::Jet(jet) => Some(0.5 * rho * jet.jet_velocity * jet.jet_velocity),
