@@ -234,6 +234,27 @@ fn max_steps_needs_a_flow_case_and_at_least_one_step() {
     assert_no_output(&out);
 }
 
+#[test]
+fn a_case_too_large_for_memory_is_refused_before_anything_is_built() {
+    let dir = scratch_dir("bad-too-large");
+    let out = dir.join("out");
+    let out_str = out.display().to_string();
+    // a d0 typed three zeros short: about 10^9 particles
+    let text = std::fs::read_to_string(repo_root().join("cases/hydrostatic.toml")).unwrap();
+    let typo = text.replacen("d0 = 0.005 ", "d0 = 0.000005 ", 1);
+    assert_ne!(typo, text);
+    let case = write_case(&dir, "typo.toml", &typo);
+    let finished = mpirun(2, &["run", &case, "--out", &out_str], LIMIT);
+    assert_eq!(finished.code, Some(2), "{}", finished.describe());
+    assert!(finished.survivors.is_empty(), "{}", finished.describe());
+    let needles = [
+        "particles.d0 = 0.000005 m makes about",
+        "is d0 what you meant?",
+    ];
+    assert_one_message(&finished, &format!("{case}: "), &needles);
+    assert_no_output(&out);
+}
+
 /// `chlmps run cases/poisson.toml` on 2 ranks with extra PETSc options.
 fn poisson_with(tag: &str, options: &[&str]) -> (Finished, std::path::PathBuf) {
     let dir = scratch_dir(tag);

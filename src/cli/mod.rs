@@ -13,6 +13,7 @@
 //! rank waits forever for a peer that has stopped.
 
 mod check;
+mod memory_check;
 mod operators;
 mod output_dir;
 pub mod petsc_args;

@@ -1,6 +1,7 @@
 //! `chlmps run`: MPI start-up, the case, PETSc start-up with the options in their order of
 //! precedence, the scenario, and `summary.json`.
 
+use super::memory_check;
 use super::petsc_args::OptionSources;
 use super::provenance::{self, RunStart};
 use super::{output_dir, Failure, RunArgs};
@@ -160,6 +161,24 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
         .clone()
         .unwrap_or_else(|| default_output_dir(&args.case));
     let restart = read_restart(&case, args)?;
+    // every rank decides, on its own host's memory; then all stop together if any would fail
+    let ranks_on_host = world.split_shared(world.rank()).size() as usize;
+    let memory = memory_check::check(&case, &args.case, ranks_on_host);
+    let memory_fails = i32::from(memory.is_err());
+    let mut any_fails = 0;
+    world.all_reduce_into(
+        &memory_fails,
+        &mut any_fails,
+        mpi::collective::SystemOperation::max(),
+    );
+    if any_fails > 0 {
+        return Err(memory.err().unwrap_or_else(|| {
+            Failure::Input(format!(
+                "{}: another host of the run has too little memory for it (its rank says how)",
+                args.case.display()
+            ))
+        }));
+    }
     let petsc = Petsc::initialize(&petsc_argv(petsc_cli, &case.petsc.options))?;
     let sources = OptionSources::new(
         petsc_cli,
