@@ -284,3 +284,48 @@ fn a_run_goes_on_when_its_stdout_is_closed() {
     assert_eq!(summary["status"], "stopped-at-step-limit");
     assert_eq!(summary["steps"], 300);
 }
+
+/// Under `nohup` (SIGHUP ignored when the run starts) a hang-up does not stop the run.
+#[test]
+fn a_run_under_nohup_ignores_a_hang_up() {
+    let dir = scratch_dir("cli-nohup");
+    let out = dir.join("out");
+    let mut child = std::process::Command::new("nohup")
+        .arg(common::chlmps_binary())
+        .args([
+            "run",
+            "cases/jet-coarse.toml",
+            "--max-steps",
+            "1500",
+            "--out",
+        ])
+        .arg(&out)
+        .env("CHLMPS_PROGRESS", "lines")
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .current_dir(common::repo_root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("start nohup chlmps");
+    let mut stdout = std::io::BufReader::new(child.stdout.take().unwrap());
+    let mut first = String::new();
+    std::io::BufRead::read_line(&mut stdout, &mut first).unwrap();
+    assert!(first.starts_with("step"), "{first}");
+    let hang_up = std::process::Command::new("kill")
+        .args(["-HUP", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(hang_up.success());
+    let rest = std::thread::spawn(move || {
+        let mut text = String::new();
+        let _ = std::io::Read::read_to_string(&mut stdout, &mut text);
+        text
+    });
+    let (status, timed_out, _) = common::wait_with_limit(&mut child, LIMIT, false);
+    let rest = rest.join().unwrap_or_default();
+    assert!(!timed_out && status.code() == Some(0), "{status:?}: {rest}");
+    let summary = common::read_summary(&out);
+    assert_eq!(summary["status"], "stopped-at-step-limit", "{rest}");
+    assert_eq!(summary["steps"], 1500);
+}

@@ -165,7 +165,7 @@ fn decomposition_lines(points: &[Vector], ranks: usize, rule: AxisRule, width: f
 pub fn check(path: &Path, ranks: Option<(usize, AxisRule)>) -> Result<(), Failure> {
     let case = Case::load(path).map_err(|e| Failure::Input(e.to_string()))?;
     // check builds the whole initial state once, as one rank of a run does
-    super::memory_check::check(&case, path, 1)?;
+    super::memory_check::check(&case, path, super::memory_check::Asker::Check)?;
     crate::say!("{}: valid", path.display());
     for line in case.summary_lines() {
         crate::say!("  {line}");

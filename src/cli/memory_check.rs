@@ -4,13 +4,17 @@
 //! more than the host's available memory is bad input, with the figures, instead of every
 //! rank building the whole initial state until the kernel kills it.
 //!
-//! Memory needed on a host: `N (run + ranks_on_host * build)` bytes, with `run` the
-//! whole-run cost per particle over all ranks (1.6 KB measured at 10^6 particles, README
-//! "Benchmarks"; taken as 2 KB) and `build` what every rank spends building the whole initial
-//! state before it keeps its share (about 0.15 KB measured; taken as 0.2 KB). The count: the
-//! fluid and wall lattice of a tank or dam break, the plate, inflow and jet column of a jet
-//! (its fluid grows during the run: the column between inflow and plate is counted), the
-//! drop's disk, the diffusion square's nodes. `CHLMPS_SKIP_MEMORY_CHECK=1` skips the guard.
+//! Memory needed on a host by a run: `N (run * ranks_on_host / ranks + ranks_on_host *
+//! build)` bytes, with `run` the whole-run cost per particle over all ranks (1.6 KB measured
+//! at 10^6 particles, README "Benchmarks"; taken as 2 KB), shared by the hosts in proportion
+//! to their ranks, and `build` what every rank spends building the whole initial state before
+//! it keeps its share (about 0.15 KB measured; taken as 0.2 KB); by `check`, which builds
+//! that state once and runs nothing, `N build`. The count: the fluid and wall lattice of a
+//! tank or dam break, the plate, inflow, jet column and the two sheets along the plate of a
+//! developed jet (18 240 + 25 600 at 2.5 mm for `jet.toml`; 21 440 in the bench's state at
+//! t = 0.45 s, before the sheets reach the plate's ends), the drop's disk, the diffusion
+//! square's nodes. `CHLMPS_SKIP_MEMORY_CHECK=1` skips the guard (under `mpirun`, pass it to
+//! every host with `-x CHLMPS_SKIP_MEMORY_CHECK`).
 
 use super::Failure;
 use crate::case::{Case, Geometry, TankGeometry};
@@ -41,9 +45,13 @@ pub fn estimated_particles(case: &Case) -> Option<f64> {
         Geometry::Jet(jet) => {
             let layers = f64::from(jet.wall_layers + jet.dummy_layers);
             let across = jet.jet_width / d0;
+            // the plate, the inflow, the column below it and, developed, the two sheets of
+            // W/2 along the rest of the plate
+            let sheets = (jet.plate_length - jet.jet_width).max(0.0) / d0 * across / 2.0;
             jet.plate_length / d0 * layers
                 + across * f64::from(jet.inflow_layers)
                 + across * jet.plate_distance / d0
+                + sheets
         }
         Geometry::EllipticalDrop(drop) => PI * (drop.radius / d0).powi(2),
         Geometry::UnitSquare(square) => f64::from(square.divisions + 1).powi(2),
@@ -59,25 +67,48 @@ fn available_memory() -> Option<f64> {
     Some(kib * 1024.0)
 }
 
-/// Bad input if the case at `path` would need more memory than this host has available with
-/// `ranks_on_host` ranks on it (module docs).
-pub fn check(case: &Case, path: &Path, ranks_on_host: usize) -> Result<(), Failure> {
-    if std::env::var_os(SKIP).is_some() {
-        return Ok(());
+/// Who asks: a run with `ranks_on_host` of its `ranks` on this host, or `check`.
+#[derive(Clone, Copy, Debug)]
+pub enum Asker {
+    Run { ranks_on_host: usize, ranks: usize },
+    Check,
+}
+
+/// Bad input if the case at `path` would need more memory than this host has available
+/// (module docs), unless `CHLMPS_SKIP_MEMORY_CHECK` is set to anything but `0`.
+pub fn check(case: &Case, path: &Path, asker: Asker) -> Result<(), Failure> {
+    let skip = std::env::var(SKIP).is_ok_and(|value| !value.is_empty() && value != "0");
+    match available_memory() {
+        Some(available) if !skip => verdict(case, path, asker, available),
+        _ => Ok(()),
     }
-    let (Some(particles), Some(available)) = (estimated_particles(case), available_memory()) else {
+}
+
+/// [`check`] against `available` bytes.
+fn verdict(case: &Case, path: &Path, asker: Asker, available: f64) -> Result<(), Failure> {
+    let Some(particles) = estimated_particles(case) else {
         return Ok(());
     };
-    let needed =
-        particles * (RUN_BYTES_PER_PARTICLE + ranks_on_host as f64 * BUILD_BYTES_PER_PARTICLE);
+    let (per_particle, who) = match asker {
+        Asker::Run {
+            ranks_on_host,
+            ranks,
+        } => (
+            RUN_BYTES_PER_PARTICLE * ranks_on_host as f64 / ranks.max(1) as f64
+                + ranks_on_host as f64 * BUILD_BYTES_PER_PARTICLE,
+            format!("{ranks_on_host} of the run's {ranks} rank(s) on this host"),
+        ),
+        Asker::Check => (BUILD_BYTES_PER_PARTICLE, "check's build".to_string()),
+    };
+    let needed = particles * per_particle;
     if needed <= available {
         return Ok(());
     }
     let d0 = case.particles.d0.unwrap_or(f64::NAN);
     Err(Failure::Input(format!(
         "{}: particles.d0 = {d0} m makes about {particles:.1e} particles, which need about \
-         {:.1} GB with {ranks_on_host} rank(s) on this host, and it has {:.1} GB available: \
-         is d0 what you meant? ({SKIP}=1 skips this estimate)",
+         {:.1} GB for {who}, and it has {:.1} GB available: is d0 what you meant? \
+         ({SKIP}=1 skips this estimate)",
         path.display(),
         needed / 1e9,
         available / 1e9
@@ -97,28 +128,41 @@ mod tests {
         .unwrap()
     }
 
-    /// The estimate against the particles the geometry builds, for every shipped kind.
+    /// The estimate against the particles the geometry builds (for a jet, those it has once
+    /// developed are not built: its t = 0 count is a lower bound).
     #[test]
     fn the_estimate_is_within_a_tenth_of_the_built_count() {
-        for (file, built) in [
-            ("hydrostatic.toml", None),
-            ("dambreak.toml", None),
-            ("elliptical-drop.toml", None),
-            ("diffusion-L10.toml", Some(121.0)),
+        for file in [
+            "hydrostatic.toml",
+            "dambreak.toml",
+            "elliptical-drop.toml",
+            "diffusion-L10.toml",
+            "diffusion-L100.toml",
         ] {
             let case = shipped(file);
             let estimate = estimated_particles(&case).unwrap();
-            let built = built.unwrap_or_else(|| {
-                crate::geometry::build_initial(&case)
+            let built = match &case.geometry {
+                Geometry::UnitSquare(square) => crate::scenarios::diffusion::build_lattice(square)
+                    .particles
+                    .len(),
+                _ => crate::geometry::build_initial(&case)
                     .unwrap()
                     .particles
-                    .len() as f64
-            });
+                    .len(),
+            } as f64;
             assert!(
                 (estimate / built - 1.0).abs() < 0.1,
                 "{file}: estimate {estimate}, built {built}"
             );
         }
+        let jet = shipped("jet.toml");
+        let at_start = crate::geometry::build_initial(&jet)
+            .unwrap()
+            .particles
+            .len() as f64;
+        // the bench's developed jet (t = 0.45 s, README "Scaling") holds 21 440
+        let estimate = estimated_particles(&jet).unwrap();
+        assert!(estimate > 21_440.0 && estimate > at_start, "{estimate}");
         assert!(estimated_particles(&shipped("poisson.toml")).is_none());
     }
 
@@ -131,13 +175,38 @@ mod tests {
         let typo = text.replacen("d0 = 0.005 ", "d0 = 0.000005 ", 1);
         assert_ne!(typo, text);
         let case = Case::from_str(&typo, Path::new("typo.toml")).unwrap();
-        let Err(Failure::Input(message)) = check(&case, Path::new("typo.toml"), 2) else {
+        let run = Asker::Run {
+            ranks_on_host: 2,
+            ranks: 2,
+        };
+        let gigabytes = 24e9;
+        let Err(Failure::Input(message)) = verdict(&case, Path::new("typo.toml"), run, gigabytes)
+        else {
             panic!("accepted about 10^9 particles");
         };
         assert!(
             message.starts_with("typo.toml: particles.d0 = 0.000005 m makes about"),
             "{message}"
         );
-        assert!(check(&shipped("hydrostatic.toml"), Path::new("h.toml"), 2).is_ok());
+        assert!(verdict(&case, Path::new("typo.toml"), Asker::Check, gigabytes).is_err());
+        let fine = shipped("hydrostatic.toml");
+        assert!(verdict(&fine, Path::new("h.toml"), run, gigabytes).is_ok());
+        // a host with 1 of 64 ranks carries 1/64 of the run: 2.4 10^7 particles fit in 24 GB
+        // there (2 KB / 64 + 0.2 KB per particle: 5.6 GB), not on a host with all 64
+        let big = Case::from_str(
+            &text.replacen("d0 = 0.005 ", "d0 = 0.00005 ", 1),
+            Path::new("b"),
+        )
+        .unwrap();
+        let spread = Asker::Run {
+            ranks_on_host: 1,
+            ranks: 64,
+        };
+        assert!(verdict(&big, Path::new("b"), spread, gigabytes).is_ok());
+        let packed = Asker::Run {
+            ranks_on_host: 64,
+            ranks: 64,
+        };
+        assert!(verdict(&big, Path::new("b"), packed, gigabytes).is_err());
     }
 }

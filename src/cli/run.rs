@@ -16,6 +16,7 @@ use crate::scenarios::flow_probes::SteadyFigures;
 use crate::scenarios::{diffusion, grid_poisson, pressure_solver_defaults};
 use crate::summary::{IterationStats, SolverSummary, Summary};
 use crate::timing::PhaseTimes;
+use mpi::collective::SystemOperation;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
 use std::path::{Path, PathBuf};
@@ -60,11 +61,11 @@ pub fn run_command(args: &RunArgs, petsc_cli_options: &[String]) -> i32 {
 ///
 /// The case file's string is split on whitespace (no quoting).
 ///
-/// First of all comes `-no_signal_handler`: PETSc's handler turns SIGHUP, SIGUSR1/2 (a batch
-/// scheduler's warning before the time limit) and SIGPIPE (stdout piped into `head`) into
-/// an `MPI_Abort` without a checkpoint; without it the flow runs stop at those as at SIGTERM
-/// (src/checkpoint/signals.rs) and a closed stdout is ignored. A crash (SIGSEGV, SIGBUS) then
-/// ends the rank by the system's default, and `mpirun` ends the others.
+/// First of all comes `-no_signal_handler`: PETSc's handler turns SIGHUP and SIGPIPE (stdout
+/// piped into `head`) into an `MPI_Abort` without a checkpoint; without it the flow runs stop
+/// at a hang-up as at SIGTERM (src/checkpoint/signals.rs) and a closed stdout is ignored. A
+/// crash (SIGSEGV, SIGBUS) then ends the rank by the system's default, and `mpirun` ends the
+/// others.
 pub fn petsc_argv(petsc_cli: &[String], case_options: &str) -> Vec<String> {
     let mut argv = Vec::with_capacity(petsc_cli.len() + 8);
     argv.push(
@@ -161,20 +162,34 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
         .clone()
         .unwrap_or_else(|| default_output_dir(&args.case));
     let restart = read_restart(&case, args)?;
-    // every rank decides, on its own host's memory; then all stop together if any would fail
-    let ranks_on_host = world.split_shared(world.rank()).size() as usize;
-    let memory = memory_check::check(&case, &args.case, ranks_on_host);
-    let memory_fails = i32::from(memory.is_err());
-    let mut any_fails = 0;
-    world.all_reduce_into(
-        &memory_fails,
-        &mut any_fails,
-        mpi::collective::SystemOperation::max(),
+    // every rank decides on its own host's memory, and all stop together if any refuses:
+    // rank 0 reports it, and where rank 0's host has room, the refusing ranks say why
+    let asker = memory_check::Asker::Run {
+        ranks_on_host: world.split_shared(world.rank()).size() as usize,
+        ranks: world.size() as usize,
+    };
+    let memory = memory_check::check(&case, &args.case, asker);
+    let max_over_ranks = |flag: bool| {
+        let mut max = 0;
+        world.all_reduce_into(&i32::from(flag), &mut max, SystemOperation::max());
+        max > 0
+    };
+    let (any_refuses, rank0_refuses) = (
+        max_over_ranks(memory.is_err()),
+        max_over_ranks(rank0 && memory.is_err()),
     );
-    if any_fails > 0 {
-        return Err(memory.err().unwrap_or_else(|| {
+    if let (Err(refusal), false) = (&memory, rank0_refuses) {
+        let host = mpi::environment::processor_name().unwrap_or_default();
+        stderr_line(&format!(
+            "error (rank {}, host {host}): {refusal}",
+            world.rank()
+        ));
+    }
+    if any_refuses {
+        return Err(memory.err().filter(|_| rank0).unwrap_or_else(|| {
             Failure::Input(format!(
-                "{}: another host of the run has too little memory for it (its rank says how)",
+                "{}: ranks on other hosts have too little memory for the case (their \
+                 messages above)",
                 args.case.display()
             ))
         }));

@@ -12,22 +12,22 @@ pub mod vtk;
 /// every rank's stderr is forwarded to one stream, another rank's output cannot land inside
 /// it (`eprintln!` writes a formatted line piece by piece). A closed stderr is ignored.
 pub fn stderr_line(line: &str) {
-    use std::io::Write;
+    write_line(std::io::stderr().lock(), line);
+}
+
+/// `line` and a newline in one `write_all`, errors ignored.
+fn write_line(mut out: impl std::io::Write, line: &str) {
     let mut bytes = Vec::with_capacity(line.len() + 1);
     bytes.extend_from_slice(line.as_bytes());
     bytes.push(b'\n');
-    let _ = std::io::stderr().lock().write_all(&bytes);
+    let _ = out.write_all(&bytes);
 }
 
 /// Writes `line` and a newline to stdout, ignoring a closed stdout: a run piped into `head`
 /// or `less` goes on to its end (Rust programs ignore SIGPIPE, and PETSc's signal handler is
 /// off, `-no_signal_handler`: the write fails instead, where `println!` would panic).
 pub fn stdout_line(line: &str) {
-    use std::io::Write;
-    let mut bytes = Vec::with_capacity(line.len() + 1);
-    bytes.extend_from_slice(line.as_bytes());
-    bytes.push(b'\n');
-    let _ = std::io::stdout().lock().write_all(&bytes);
+    write_line(std::io::stdout().lock(), line);
 }
 
 /// `println!` through [`stdout_line`]: a closed stdout is ignored.
