@@ -68,10 +68,13 @@ fn run(divisions: u32, scheme: &str, ranks: usize) -> Value {
     let from = "laplacian = \"chl\"";
     assert_eq!(text.matches(from).count(), 1, "{}", base.display());
     let dir = scratch_dir(&format!("diffusion-L{divisions}-{scheme}-{ranks}"));
+    // a second probe, a kernel average astride the 2-rank cut (x = 0.5): it reads halo copies
+    let cut_probe = "\n[[probes]]\nname = \"cut\"\nposition = [0.45, 0.3]\n\
+                     quantity = \"scalar\"\nsampling = \"kernel-average\"\n";
     let case = write_case(
         &dir,
         "case.toml",
-        &text.replace(from, &format!("laplacian = \"{scheme}\"")),
+        &(text.replace(from, &format!("laplacian = \"{scheme}\"")) + cut_probe),
     );
     let out = dir.join("out");
     let out_str = out.display().to_string();
@@ -81,7 +84,7 @@ fn run(divisions: u32, scheme: &str, ranks: usize) -> Value {
     assert_eq!(finished.code, Some(0), "{}", finished.describe());
     let summary = read_summary(&out);
     assert_eq!(summary["status"], "complete");
-    check_centre_probe(&out, &summary);
+    check_probes(&out, &summary, divisions);
     assert_eq!(summary["ranks"], ranks);
     assert_eq!(summary["results"]["divisions"], divisions);
     assert_eq!(summary["results"]["scheme"], scheme);
@@ -92,41 +95,54 @@ fn run(divisions: u32, scheme: &str, ranks: usize) -> Value {
     summary
 }
 
-/// The case's probe `centre` (a scalar probe at (0.5, 0.5), a lattice node) is recorded at
-/// every step of the march (`probe_interval` 0): one row per step, the first at t = dt, the
-/// last equal to that node's phi in `solution.csv`.
-fn check_centre_probe(out: &Path, summary: &Value) {
+/// The probes are recorded at every step of the march (`probe_interval` 0): one row per
+/// step, the first at t = dt. The last row holds the end state of `solution.csv`: the case's
+/// probe `centre` (at (0.5, 0.5), a lattice node) that node's phi, and the test's `cut` the
+/// kernel average (Wendland, re = 2.4 D) of the interior nodes within re of (0.45, 0.3),
+/// some of them on the other rank of a 2-rank run.
+fn check_probes(out: &Path, summary: &Value, divisions: u32) {
     let probes = std::fs::read_to_string(out.join("probes.csv")).expect("probes.csv");
     let mut lines = probes.lines();
-    assert_eq!(lines.next(), Some("time,centre.scalar"));
-    let rows: Vec<(f64, f64)> = lines
-        .map(|line| {
-            let (t, phi) = line.split_once(',').expect("two columns");
-            (t.parse().unwrap(), phi.parse().unwrap())
-        })
+    assert_eq!(lines.next(), Some("time,centre.scalar,cut.scalar"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|line| line.split(',').map(|v| v.parse().unwrap()).collect())
         .collect();
     assert_eq!(rows.len() as u64, summary["steps"].as_u64().unwrap());
-    let dt = rows[1].0 - rows[0].0;
+    let dt = rows[1][0] - rows[0][0];
     assert!(
-        (rows[0].0 - dt).abs() < 1e-12,
+        (rows[0][0] - dt).abs() < 1e-12,
         "first sample at t = dt: {rows:?}"
     );
     let solution = std::fs::read_to_string(out.join("solution.csv")).expect("solution.csv");
-    let centre: f64 = solution
+    let nodes: Vec<Vec<f64>> = solution
         .lines()
         .skip(1)
-        .map(|line| {
-            line.split(',')
-                .map(|v| v.parse::<f64>().unwrap())
-                .collect::<Vec<_>>()
-        })
+        .map(|line| line.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let centre = nodes
+        .iter()
         .find(|v| (v[1] - 0.5).abs() < 1e-9 && (v[2] - 0.5).abs() < 1e-9)
         .expect("a node at the centre")[3];
-    let last = rows.last().unwrap().1;
-    assert!(
-        (last - centre).abs() <= 1e-8 * centre.abs(),
-        "last probe sample {last:e}, solution.csv {centre:e}"
-    );
+    let re = 2.4 / f64::from(divisions);
+    let (mut weighted, mut total) = (0.0, 0.0);
+    for v in &nodes {
+        let interior = [v[1], v[2]].iter().all(|&c| c > 1e-9 && c < 1.0 - 1e-9);
+        let s = ((v[1] - 0.45).powi(2) + (v[2] - 0.3).powi(2)).sqrt() / re;
+        if interior && s <= 1.0 {
+            let w = (1.0 - s).powi(4) * (1.0 + 4.0 * s);
+            (weighted, total) = (weighted + w * v[3], total + w);
+        }
+    }
+    let last = rows.last().unwrap();
+    for (name, sampled, expected) in [
+        ("centre", last[1], centre),
+        ("cut", last[2], weighted / total),
+    ] {
+        assert!(
+            (sampled - expected).abs() <= 1e-8 * expected.abs(),
+            "{name}: last probe sample {sampled:e}, from solution.csv {expected:e}"
+        );
+    }
 }
 
 fn steady_rmse(summary: &Value, scheme: &str) -> f64 {
