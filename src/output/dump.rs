@@ -40,3 +40,21 @@ pub fn write_particles_csv(path: &Path, particles: &Particles) -> std::io::Resul
     }
     file.flush()
 }
+
+/// Diagnostics: `CHLMPS_DUMP_INTERVAL=SECONDS` (wall time, > 0) dumps every rank's particles
+/// that often during a flow run. A value that is not such a number is warned about (by rank
+/// 0, when `warn`) and ignored.
+pub fn interval_from_env(warn: bool) -> Option<f64> {
+    let text = std::env::var("CHLMPS_DUMP_INTERVAL").ok()?;
+    let interval = text
+        .trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|v| *v > 0.0 && v.is_finite());
+    if interval.is_none() && warn {
+        crate::output::stderr_line(&format!(
+            "warning: CHLMPS_DUMP_INTERVAL={text:?} is not a number of seconds above 0; no dumps"
+        ));
+    }
+    interval
+}

@@ -293,11 +293,7 @@ pub fn run(
         restored.map_err(FlowFailure::Input)?;
     }
     let mut meter = StepMeter::new(controls.limits.timed_steps);
-    // Diagnostics: CHLMPS_DUMP_INTERVAL=<seconds> dumps the particles every so often.
-    let dump_interval: Option<f64> = std::env::var("CHLMPS_DUMP_INTERVAL")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .filter(|&v: &f64| v > 0.0);
+    let dump_interval = crate::output::dump::interval_from_env(comm.rank() == 0);
     let injected_failure_step = injected_failure_step(comm.rank())?;
     let output = &case.output;
     let checkpointing = output.checkpoint_steps > 0 || output.checkpoint_minutes > 0.0;
