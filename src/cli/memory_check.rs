@@ -4,12 +4,15 @@
 //! more than the host's available memory is bad input, with the figures, instead of every
 //! rank building the whole initial state until the kernel kills it.
 //!
-//! Memory needed on a host by a run: `N (run * ranks_on_host / ranks + ranks_on_host *
-//! build)` bytes, with `run` the whole-run cost per particle over all ranks (1.6 KB measured
-//! at 10^6 particles, README "Benchmarks"; taken as 2 KB), shared by the hosts in proportion
-//! to their ranks, and `build` what every rank spends building the whole initial state before
-//! it keeps its share (about 0.15 KB measured; taken as 0.2 KB); by `check`, which builds
-//! that state once and runs nothing, `N build`. The count: the fluid and wall lattice of a
+//! Memory needed on a host by a run: `N (run * ranks_on_host / ranks + holders * build)`
+//! bytes, with `run` the whole-run cost per particle over all ranks (1.6 KB measured at 10^6
+//! particles, README "Benchmarks"; taken as 2 KB), shared by the hosts in proportion to their
+//! ranks, and `build` what a rank spends holding the whole initial state before it has its
+//! share (about 0.05 KB per particle measured at 8 ranks; taken as 0.2 KB), for the `holders`
+//! on the host: rank 0 alone in a fresh flow run (it builds the particles and sends each rank
+//! its share), every rank in a restart (each reads the whole checkpoint) and in a diffusion
+//! run (each builds the lattice); by `check`, which builds that state once and runs nothing,
+//! `N build`. The count: the fluid and wall lattice of a
 //! tank or dam break, the plate, inflow, jet column and the two sheets along the plate of a
 //! developed jet (18 240 + 25 600 at 2.5 mm for `jet.toml`; 21 440 in the bench's state at
 //! t = 0.45 s, before the sheets reach the plate's ends), the drop's disk, the diffusion
@@ -67,10 +70,15 @@ fn available_memory() -> Option<f64> {
     Some(kib * 1024.0)
 }
 
-/// Who asks: a run with `ranks_on_host` of its `ranks` on this host, or `check`.
+/// Who asks: a run with `ranks_on_host` of its `ranks` on this host, `holders` of which hold
+/// the whole initial state at the start (module docs), or `check`.
 #[derive(Clone, Copy, Debug)]
 pub enum Asker {
-    Run { ranks_on_host: usize, ranks: usize },
+    Run {
+        ranks_on_host: usize,
+        ranks: usize,
+        holders: usize,
+    },
     Check,
 }
 
@@ -93,9 +101,10 @@ fn verdict(case: &Case, path: &Path, asker: Asker, available: f64) -> Result<(),
         Asker::Run {
             ranks_on_host,
             ranks,
+            holders,
         } => (
             RUN_BYTES_PER_PARTICLE * ranks_on_host as f64 / ranks.max(1) as f64
-                + ranks_on_host as f64 * BUILD_BYTES_PER_PARTICLE,
+                + holders as f64 * BUILD_BYTES_PER_PARTICLE,
             format!("{ranks_on_host} of the run's {ranks} rank(s) on this host"),
         ),
         Asker::Check => (BUILD_BYTES_PER_PARTICLE, "check's build".to_string()),
@@ -178,6 +187,7 @@ mod tests {
         let run = Asker::Run {
             ranks_on_host: 2,
             ranks: 2,
+            holders: 2,
         };
         let gigabytes = 24e9;
         let Err(Failure::Input(message)) = verdict(&case, Path::new("typo.toml"), run, gigabytes)
@@ -192,7 +202,8 @@ mod tests {
         let fine = shipped("hydrostatic.toml");
         assert!(verdict(&fine, Path::new("h.toml"), run, gigabytes).is_ok());
         // a host with 1 of 64 ranks carries 1/64 of the run: 2.4 10^7 particles fit in 24 GB
-        // there (2 KB / 64 + 0.2 KB per particle: 5.6 GB), not on a host with all 64
+        // there (2 KB / 64 + 0.2 KB per particle: 5.6 GB), not on a host with all 64 if each
+        // holds the whole state (a restart), but if only rank 0 does (a fresh run: 54 GB / 24)
         let big = Case::from_str(
             &text.replacen("d0 = 0.005 ", "d0 = 0.00005 ", 1),
             Path::new("b"),
@@ -201,12 +212,21 @@ mod tests {
         let spread = Asker::Run {
             ranks_on_host: 1,
             ranks: 64,
+            holders: 1,
         };
         assert!(verdict(&big, Path::new("b"), spread, gigabytes).is_ok());
         let packed = Asker::Run {
             ranks_on_host: 64,
             ranks: 64,
+            holders: 64,
         };
         assert!(verdict(&big, Path::new("b"), packed, gigabytes).is_err());
+        let fresh = Asker::Run {
+            ranks_on_host: 64,
+            ranks: 64,
+            holders: 1,
+        };
+        assert!(verdict(&big, Path::new("b"), fresh, 60e9).is_ok());
+        assert!(verdict(&big, Path::new("b"), packed, 60e9).is_err());
     }
 }

@@ -164,9 +164,25 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
     let restart = read_restart(&case, args)?;
     // every rank decides on its own host's memory, and all stop together if any refuses:
     // rank 0 reports it, and where rank 0's host has room, the refusing ranks say why
+    let host = world.split_shared(world.rank());
+    let mut first_rank_on_host = 0;
+    host.all_reduce_into(
+        &world.rank(),
+        &mut first_rank_on_host,
+        SystemOperation::min(),
+    );
+    let ranks_on_host = host.size() as usize;
+    // a fresh flow run's state is built by rank 0 alone; a restart's checkpoint and the
+    // diffusion lattice are held by every rank
+    let every_rank_holds_all = args.restart.is_some() || !case.geometry.is_flow();
     let asker = memory_check::Asker::Run {
-        ranks_on_host: world.split_shared(world.rank()).size() as usize,
+        ranks_on_host,
         ranks: world.size() as usize,
+        holders: match (every_rank_holds_all, first_rank_on_host) {
+            (true, _) => ranks_on_host,
+            (false, 0) => 1,
+            (false, _) => 0,
+        },
     };
     let memory = memory_check::check(&case, &args.case, asker);
     let max_over_ranks = |flag: bool| {

@@ -217,6 +217,33 @@ pub(crate) fn wall_or_dummy(layer: u16, wall_layers: u16) -> ParticleKind {
     }
 }
 
+/// The initial particles of a flow case built by rank 0 of `comm` alone ([`build_initial`]);
+/// the other ranks get an empty store, to be filled by the distribution
+/// ([`crate::domain::MpiDomain::distribute_from_first`]), so that one rank, not every rank,
+/// holds the whole initial state. A build that fails fails on every rank, with rank 0's
+/// message. Collective.
+pub fn build_on_first_rank(
+    comm: &mpi::topology::SimpleCommunicator,
+    case: &Case,
+) -> Result<Particles, String> {
+    use mpi::traits::*;
+    let built = (comm.rank() == 0).then(|| build_initial(case));
+    let mut message = match &built {
+        Some(Err(message)) => message.clone().into_bytes(),
+        _ => Vec::new(),
+    };
+    let root = comm.process_at_rank(0);
+    let mut length = message.len() as u64;
+    root.broadcast_into(&mut length);
+    message.resize(length as usize, 0);
+    root.broadcast_into(&mut message[..]);
+    match built {
+        Some(Ok(initial)) => Ok(initial.particles),
+        _ if length > 0 => Err(String::from_utf8_lossy(&message).into_owned()),
+        _ => Ok(Particles::new()),
+    }
+}
+
 #[cfg(test)]
 pub(crate) mod test_support {
     use crate::case::{Case, JetGeometry, TankGeometry};

@@ -37,7 +37,7 @@ use crate::checkpoint::signals::StopRequest;
 use crate::checkpoint::{self, CaseIdentity, Checkpoint, FlowState};
 use crate::domain::{AxisRule, Domain, DomainReport, MpiDomain, SavedLayout, Start};
 use crate::fluid::{FluidModel, ProjectionStep, StepFailure};
-use crate::geometry::build_initial;
+use crate::geometry::build_on_first_rank;
 use crate::output::dump::{write_dump, write_particles_csv};
 use crate::output::probes::sample;
 use crate::output::progress::{Progress, StepFigures};
@@ -196,10 +196,10 @@ pub fn run(
     // From a checkpoint: where it came from and the rank count that wrote it.
     let (restart, mut particles, mut state) = match controls.restart.take() {
         None => {
-            let initial = phases
-                .time("setup", || build_initial(case))
+            let particles = phases
+                .time("setup", || build_on_first_rank(comm, case))
                 .map_err(FlowFailure::Input)?;
-            (None, initial.particles, FlowState::default())
+            (None, particles, FlowState::default())
         }
         Some((path, checkpoint)) => {
             let mut state = checkpoint.state;
@@ -207,8 +207,8 @@ pub fn run(
             (Some((path, checkpoint.ranks)), particles, state)
         }
     };
-    // Every rank built (or read) the same particles; each keeps its share. The imbalanced
-    // start is a hook for the balancing test only.
+    // Rank 0 built the particles and sends each rank its share, or every rank read the same
+    // checkpoint and keeps its share. The imbalanced start is a hook for the balancing test.
     let start = if std::env::var_os(START_ON_RANK_ZERO).is_some() {
         Start::AllOnFirstRank
     } else {
@@ -222,8 +222,12 @@ pub fn run(
         settled: state.settled_imbalance,
     });
     phases
-        .time("halo_and_migration", || {
-            domain.lay_out(&mut particles, saved, start, model.halo_width())
+        .time("halo_and_migration", || match saved {
+            None => {
+                domain.distribute_from_first(&mut particles, start, model.halo_width());
+                Ok(())
+            }
+            saved => domain.lay_out(&mut particles, saved, start, model.halo_width()),
         })
         .map_err(FlowFailure::Input)?;
     // Fits read halo copies, which must then be at the positions of the end of the step.

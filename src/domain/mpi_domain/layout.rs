@@ -4,6 +4,8 @@
 use super::{all_gather_counts, imbalance, sort_owned_by_id, MpiDomain, Plan, Start};
 use crate::domain::bisection::Bisection;
 use crate::particles::Particles;
+use mpi::topology::SimpleCommunicator;
+use mpi::traits::*;
 
 /// A checkpoint's decomposition ([`MpiDomain::lay_out`]).
 pub struct SavedLayout<'a> {
@@ -33,6 +35,54 @@ impl MpiDomain {
             Start::AllOnFirstRank => Bisection::all_on_first(size),
         };
         self.keep_share(particles, layout);
+        self.settled = if start == Start::Balanced {
+            imbalance(&self.counts)
+        } else {
+            1.0
+        };
+    }
+
+    /// [`MpiDomain::distribute`] for particles that rank 0 alone built (all owned; the other
+    /// ranks' stores empty): rank 0 computes the cuts from them and broadcasts the tree, and
+    /// each particle goes to its owner as in a migration. Each rank then holds, sorted by
+    /// global id, the share `distribute` keeps from a store that every rank built (the same
+    /// tree from the same particles, the same values copied): the same run bit for bit, with
+    /// one rank instead of every rank holding the whole initial state. Collective.
+    pub fn distribute_from_first(
+        &mut self,
+        particles: &mut Particles,
+        start: Start,
+        halo_width: f64,
+    ) {
+        let size = self.counts.len();
+        self.band = halo_width;
+        assert!(
+            self.rank() == 0 || particles.is_empty(),
+            "only rank 0 holds the particles before they are distributed"
+        );
+        let layout = match start {
+            Start::Balanced => {
+                let mut cuts = if self.rank() == 0 {
+                    let points = &particles.position[..particles.n_owned];
+                    let weights = vec![1; points.len()];
+                    Bisection::balanced(points, &weights, size, self.rule, self.band).encode()
+                } else {
+                    Vec::new()
+                };
+                broadcast_from_first(&self.comm, &mut cuts);
+                Bisection::decode(size, &cuts).expect("rank 0's tree decodes on every rank")
+            }
+            Start::AllOnFirstRank => Bisection::all_on_first(size),
+        };
+        self.layout = layout;
+        // the scatter is the start, not a migration of the run: the report does not count it
+        let migrated = self.migrated;
+        self.migrate(particles);
+        self.migrated = migrated;
+        sort_owned_by_id(particles);
+        self.counts = all_gather_counts(&self.comm, particles.n_owned);
+        self.initial_counts = self.counts.clone();
+        self.halo = Plan::empty(size);
         self.settled = if start == Start::Balanced {
             imbalance(&self.counts)
         } else {
@@ -107,4 +157,13 @@ impl MpiDomain {
         self.layout_from_checkpoint = self.counts.len() > 1;
         self.settled = settled;
     }
+}
+
+/// Rank 0's `values` on every rank (their length first). Collective.
+fn broadcast_from_first(comm: &SimpleCommunicator, values: &mut Vec<f64>) {
+    let root = comm.process_at_rank(0);
+    let mut length = values.len() as u64;
+    root.broadcast_into(&mut length);
+    values.resize(length as usize, 0.0);
+    root.broadcast_into(&mut values[..]);
 }
