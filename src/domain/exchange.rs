@@ -128,6 +128,19 @@ where
     all
 }
 
+/// Rank `root`'s `values` on every rank, whatever length the others' had (the length
+/// first, then the values). Collective.
+pub fn broadcast_vec<T>(comm: &SimpleCommunicator, root: i32, values: &mut Vec<T>)
+where
+    T: Equivalence + Copy + Default,
+{
+    let root = comm.process_at_rank(root);
+    let mut length = values.len() as u64;
+    root.broadcast_into(&mut length);
+    values.resize(length as usize, T::default());
+    root.broadcast_into(&mut values[..]);
+}
+
 /// Gathers every rank's `values` (`counts[r]` records of `width` values from rank r) to
 /// rank 0, in rank order; `None` on the other ranks.
 pub fn gather_to_root<T>(

@@ -26,8 +26,8 @@ use super::bisection::{AxisRule, Bisection, SplitReport};
 mod layout;
 
 use super::exchange::{
-    all_gather_counts, all_gather_varcount, exchange, exchange_particles, gather_to_root, pack_f64,
-    pack_u64, unpack, Plan, RECORD_F64, RECORD_U64,
+    all_gather_counts, all_gather_varcount, broadcast_vec, exchange, exchange_particles,
+    gather_to_root, pack_f64, pack_u64, unpack, Plan, RECORD_F64, RECORD_U64,
 };
 use super::quantiles::{imbalance, regular_sample};
 use super::{
@@ -448,12 +448,8 @@ impl Domain for MpiDomain {
         );
         let mut bytes = Vec::new();
         if first < size {
-            let root = self.failure_comm.process_at_rank(first as i32);
             bytes = local.map(|m| m.as_bytes().to_vec()).unwrap_or_default();
-            let mut length = bytes.len();
-            root.broadcast_into(&mut length);
-            bytes.resize(length, 0);
-            root.broadcast_into(&mut bytes[..]);
+            broadcast_vec(&self.failure_comm, first as i32, &mut bytes);
         }
         FailureReport {
             rank: first.min(size - 1),

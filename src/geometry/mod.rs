@@ -232,14 +232,10 @@ pub fn build_on_first_rank(
         Some(Err(message)) => message.clone().into_bytes(),
         _ => Vec::new(),
     };
-    let root = comm.process_at_rank(0);
-    let mut length = message.len() as u64;
-    root.broadcast_into(&mut length);
-    message.resize(length as usize, 0);
-    root.broadcast_into(&mut message[..]);
+    crate::domain::exchange::broadcast_vec(comm, 0, &mut message);
     match built {
         Some(Ok(initial)) => Ok(initial.particles),
-        _ if length > 0 => Err(String::from_utf8_lossy(&message).into_owned()),
+        _ if !message.is_empty() => Err(String::from_utf8_lossy(&message).into_owned()),
         _ => Ok(Particles::new()),
     }
 }

@@ -3,9 +3,8 @@
 
 use super::{all_gather_counts, imbalance, sort_owned_by_id, MpiDomain, Plan, Start};
 use crate::domain::bisection::Bisection;
+use crate::domain::exchange::broadcast_vec;
 use crate::particles::Particles;
-use mpi::topology::SimpleCommunicator;
-use mpi::traits::*;
 
 /// A checkpoint's decomposition ([`MpiDomain::lay_out`]).
 pub struct SavedLayout<'a> {
@@ -24,22 +23,13 @@ impl MpiDomain {
     /// under [`Start::AllOnFirstRank`], everything on rank 0; `halo_width` is the halo the
     /// run will build (the cuts keep it small). Collective.
     pub fn distribute(&mut self, particles: &mut Particles, start: Start, halo_width: f64) {
-        let size = self.counts.len();
         self.band = halo_width;
         let layout = match start {
-            Start::Balanced => {
-                let points = &particles.position[..particles.n_owned];
-                let weights = vec![1; points.len()];
-                Bisection::balanced(points, &weights, size, self.rule, self.band)
-            }
-            Start::AllOnFirstRank => Bisection::all_on_first(size),
+            Start::Balanced => self.balanced_layout(particles),
+            Start::AllOnFirstRank => Bisection::all_on_first(self.counts.len()),
         };
         self.keep_share(particles, layout);
-        self.settled = if start == Start::Balanced {
-            imbalance(&self.counts)
-        } else {
-            1.0
-        };
+        self.settle(start);
     }
 
     /// [`MpiDomain::distribute`] for particles that rank 0 alone built (all owned; the other
@@ -60,29 +50,36 @@ impl MpiDomain {
             self.rank() == 0 || particles.is_empty(),
             "only rank 0 holds the particles before they are distributed"
         );
-        let layout = match start {
+        self.layout = match start {
             Start::Balanced => {
                 let mut cuts = if self.rank() == 0 {
-                    let points = &particles.position[..particles.n_owned];
-                    let weights = vec![1; points.len()];
-                    Bisection::balanced(points, &weights, size, self.rule, self.band).encode()
+                    self.balanced_layout(particles).encode()
                 } else {
                     Vec::new()
                 };
-                broadcast_from_first(&self.comm, &mut cuts);
+                broadcast_vec(&self.comm, 0, &mut cuts);
                 Bisection::decode(size, &cuts).expect("rank 0's tree decodes on every rank")
             }
             Start::AllOnFirstRank => Bisection::all_on_first(size),
         };
-        self.layout = layout;
         // the scatter is the start, not a migration of the run: the report does not count it
         let migrated = self.migrated;
         self.migrate(particles);
         self.migrated = migrated;
-        sort_owned_by_id(particles);
-        self.counts = all_gather_counts(&self.comm, particles.n_owned);
-        self.initial_counts = self.counts.clone();
-        self.halo = Plan::empty(size);
+        self.take_shares(particles);
+        self.settle(start);
+    }
+
+    /// The balanced cuts of `particles` (all owned) for this domain's ranks, rule and band.
+    fn balanced_layout(&self, particles: &Particles) -> Bisection {
+        let points = &particles.position[..particles.n_owned];
+        let weights = vec![1; points.len()];
+        Bisection::balanced(points, &weights, self.counts.len(), self.rule, self.band)
+    }
+
+    /// The imbalance a fresh start settles at: the measured one for balanced cuts, 1 for the
+    /// imbalanced test start.
+    fn settle(&mut self, start: Start) {
         self.settled = if start == Start::Balanced {
             imbalance(&self.counts)
         } else {
@@ -131,6 +128,12 @@ impl MpiDomain {
             .map(|i| self.layout.owner(&particles.position[i]) == rank)
             .collect();
         particles.retain_owned(|i| keep[i]);
+        self.take_shares(particles);
+    }
+
+    /// This rank's share in `particles` (all owned, no halo) becomes the start: sorted by
+    /// global id, with the counts of every rank and no halo yet. Collective.
+    fn take_shares(&mut self, particles: &mut Particles) {
         sort_owned_by_id(particles);
         self.counts = all_gather_counts(&self.comm, particles.n_owned);
         self.initial_counts = self.counts.clone();
@@ -157,13 +160,4 @@ impl MpiDomain {
         self.layout_from_checkpoint = self.counts.len() > 1;
         self.settled = settled;
     }
-}
-
-/// Rank 0's `values` on every rank (their length first). Collective.
-fn broadcast_from_first(comm: &SimpleCommunicator, values: &mut Vec<f64>) {
-    let root = comm.process_at_rank(0);
-    let mut length = values.len() as u64;
-    root.broadcast_into(&mut length);
-    values.resize(length as usize, 0.0);
-    root.broadcast_into(&mut values[..]);
 }
