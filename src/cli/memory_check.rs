@@ -1,8 +1,8 @@
 //! A guard against a case that cannot fit in memory (typically a mistyped `d0`: 1e-5 for
 //! 1e-2 makes a million times the particles): before anything is built, the particle count
 //! the geometry will make is estimated from its sizes, and a run (or `check`) that would need
-//! more than the host's available memory is bad input, with the figures, instead of every
-//! rank building the whole initial state until the kernel kills it.
+//! more than the host's available memory is bad input, with the figures, instead of a run
+//! that the kernel kills once it has exhausted the host.
 //!
 //! Memory needed on a host by a run: `N (run * ranks_on_host / ranks + holders * build)`
 //! bytes, with `run` the whole-run cost per particle over all ranks (1.6 KB measured at 10^6
@@ -21,13 +21,17 @@
 
 use super::Failure;
 use crate::case::{Case, Geometry, TankGeometry};
+use crate::output::stderr_line;
+use mpi::collective::SystemOperation;
+use mpi::topology::SimpleCommunicator;
+use mpi::traits::*;
 use std::f64::consts::PI;
 use std::path::Path;
 
 /// Bytes per particle over the whole run, all ranks together (measured 1.6 KB at 10^6).
 const RUN_BYTES_PER_PARTICLE: f64 = 2048.0;
-/// Bytes per particle that each rank spends building the whole initial state (measured
-/// about 0.15 KB).
+/// Bytes per particle that a rank spends holding the whole initial state (measured about
+/// 0.05 KB at 8 ranks).
 const BUILD_BYTES_PER_PARTICLE: f64 = 200.0;
 /// The environment variable that skips the guard.
 pub const SKIP: &str = "CHLMPS_SKIP_MEMORY_CHECK";
@@ -90,6 +94,63 @@ pub fn check(case: &Case, path: &Path, asker: Asker) -> Result<(), Failure> {
         Some(available) if !skip => verdict(case, path, asker, available),
         _ => Ok(()),
     }
+}
+
+/// [`check`] on every rank of `world`, each for its own host (the ranks of a host counted by
+/// `MPI_Comm_split_type`, and `every_rank_holds_all` or else rank 0 alone holding the whole
+/// initial state): all stop together if any refuses. Rank 0 reports the failure, and where
+/// rank 0's host has room the refusing ranks say why. Collective.
+pub fn check_every_host(
+    world: &SimpleCommunicator,
+    case: &Case,
+    path: &Path,
+    every_rank_holds_all: bool,
+) -> Result<(), Failure> {
+    let rank0 = world.rank() == 0;
+    let host = world.split_shared(world.rank());
+    let mut first_rank_on_host = 0;
+    host.all_reduce_into(
+        &world.rank(),
+        &mut first_rank_on_host,
+        SystemOperation::min(),
+    );
+    let ranks_on_host = host.size() as usize;
+    let asker = Asker::Run {
+        ranks_on_host,
+        ranks: world.size() as usize,
+        holders: match (every_rank_holds_all, first_rank_on_host) {
+            (true, _) => ranks_on_host,
+            (false, 0) => 1,
+            (false, _) => 0,
+        },
+    };
+    let memory = check(case, path, asker);
+    let max_over_ranks = |flag: bool| {
+        let mut max = 0;
+        world.all_reduce_into(&i32::from(flag), &mut max, SystemOperation::max());
+        max > 0
+    };
+    let (any_refuses, rank0_refuses) = (
+        max_over_ranks(memory.is_err()),
+        max_over_ranks(rank0 && memory.is_err()),
+    );
+    if let (Err(refusal), false) = (&memory, rank0_refuses) {
+        let host = mpi::environment::processor_name().unwrap_or_default();
+        stderr_line(&format!(
+            "error (rank {}, host {host}): {refusal}",
+            world.rank()
+        ));
+    }
+    if !any_refuses {
+        return Ok(());
+    }
+    Err(memory.err().filter(|_| rank0).unwrap_or_else(|| {
+        Failure::Input(format!(
+            "{}: ranks on other hosts have too little memory for the case (their messages \
+             above)",
+            path.display()
+        ))
+    }))
 }
 
 /// [`check`] against `available` bytes.

@@ -16,7 +16,6 @@ use crate::scenarios::flow_probes::SteadyFigures;
 use crate::scenarios::{diffusion, grid_poisson, pressure_solver_defaults};
 use crate::summary::{IterationStats, SolverSummary, Summary};
 use crate::timing::PhaseTimes;
-use mpi::collective::SystemOperation;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
 use std::path::{Path, PathBuf};
@@ -162,54 +161,10 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
         .clone()
         .unwrap_or_else(|| default_output_dir(&args.case));
     let restart = read_restart(&case, args)?;
-    // every rank decides on its own host's memory, and all stop together if any refuses:
-    // rank 0 reports it, and where rank 0's host has room, the refusing ranks say why
-    let host = world.split_shared(world.rank());
-    let mut first_rank_on_host = 0;
-    host.all_reduce_into(
-        &world.rank(),
-        &mut first_rank_on_host,
-        SystemOperation::min(),
-    );
-    let ranks_on_host = host.size() as usize;
     // a fresh flow run's state is built by rank 0 alone; a restart's checkpoint and the
     // diffusion lattice are held by every rank
     let every_rank_holds_all = args.restart.is_some() || !case.geometry.is_flow();
-    let asker = memory_check::Asker::Run {
-        ranks_on_host,
-        ranks: world.size() as usize,
-        holders: match (every_rank_holds_all, first_rank_on_host) {
-            (true, _) => ranks_on_host,
-            (false, 0) => 1,
-            (false, _) => 0,
-        },
-    };
-    let memory = memory_check::check(&case, &args.case, asker);
-    let max_over_ranks = |flag: bool| {
-        let mut max = 0;
-        world.all_reduce_into(&i32::from(flag), &mut max, SystemOperation::max());
-        max > 0
-    };
-    let (any_refuses, rank0_refuses) = (
-        max_over_ranks(memory.is_err()),
-        max_over_ranks(rank0 && memory.is_err()),
-    );
-    if let (Err(refusal), false) = (&memory, rank0_refuses) {
-        let host = mpi::environment::processor_name().unwrap_or_default();
-        stderr_line(&format!(
-            "error (rank {}, host {host}): {refusal}",
-            world.rank()
-        ));
-    }
-    if any_refuses {
-        return Err(memory.err().filter(|_| rank0).unwrap_or_else(|| {
-            Failure::Input(format!(
-                "{}: ranks on other hosts have too little memory for the case (their \
-                 messages above)",
-                args.case.display()
-            ))
-        }));
-    }
+    memory_check::check_every_host(world, &case, &args.case, every_rank_holds_all)?;
     let petsc = Petsc::initialize(&petsc_argv(petsc_cli, &case.petsc.options))?;
     let sources = OptionSources::new(
         petsc_cli,
