@@ -276,12 +276,10 @@ fn record_probes(
     let mut values = std::mem::take(&mut particles.pressure);
     domain.refresh_halo_f64(particles, &mut values);
     particles.pressure = values;
-    series.times.push(t);
     let (kernel, n0) = (&operators.kernel, operators.lattice.n0);
-    for (k, probe) in case.probes.iter().enumerate() {
-        let value = sample(probe, particles, &[], kernel, n0, domain).map_or(f64::NAN, |(_, v)| v);
-        series.values[k].push(value);
-    }
+    series.record(case, t, |probe| {
+        sample(probe, particles, &[], kernel, n0, domain).map_or(f64::NAN, |(_, v)| v)
+    });
 }
 
 /// Runs the diffusion case: the steady solve of every scheme, then the time march of the

@@ -24,9 +24,7 @@
 use super::dambreak_front::{DamBreakFigures, DamBreakFront};
 use super::elliptical_drop::{DropFigures, DropRecorder};
 use super::flow_meter::{peak_memory, PeakMemory, RunLimits, StepMeter, StepTiming};
-use super::flow_probes::{
-    analytic_pressure, probe_statistics, write_probe_csv, ProbeSeries, ProbeStatistics,
-};
+use super::flow_probes::{probe_statistics, write_probe_csv, ProbeSeries, ProbeStatistics};
 use super::step_failure::{
     escaped, failure_at_step_end, injected_failure_step, with_probes_until_failure, Recorded,
     StepEnd, DT_COLLAPSE_FRACTION,
@@ -419,23 +417,17 @@ pub fn run(
         let probe_interval = case.output.probe_interval;
         if t >= state.next_probe_time - 1e-15 {
             state.next_probe_time = t + probe_interval;
-            series.times.push(t);
             if probes_read_halo {
                 domain.refresh_halo_motion(&mut particles);
                 let mut pnd = std::mem::take(&mut particles.pnd);
                 domain.refresh_halo_f64(&particles, &mut pnd);
                 particles.pnd = pnd;
             }
-            for (k, probe) in case.probes.iter().enumerate() {
-                let surface = projection.surface_flags();
-                let value = sample(probe, &particles, surface, &kernel, n0, &domain)
-                    .map(|(_, v)| v)
-                    .unwrap_or(f64::NAN);
-                series.values[k].push(value);
-                if let Some(analytic) = series.analytic[k].as_mut() {
-                    analytic.push(analytic_pressure(case, probe.position, t).unwrap_or(0.0));
-                }
-            }
+            let surface = projection.surface_flags();
+            series.record(case, t, |probe| {
+                sample(probe, &particles, surface, &kernel, n0, &domain)
+                    .map_or(f64::NAN, |(_, v)| v)
+            });
             if let Some(front) = front.as_mut() {
                 phases.time("output", || front.record(comm, &particles, t));
             }

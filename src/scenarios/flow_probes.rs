@@ -13,7 +13,7 @@
 //! the case files choose their end times so that it does, with room for the impact transient.
 
 use super::elliptical_drop::ExactDrop;
-use crate::case::{Case, Geometry, ProbeQuantity};
+use crate::case::{Case, Geometry, Probe, ProbeQuantity};
 use crate::checkpoint::ProbeState;
 use crate::particles::Vector;
 use serde::Serialize;
@@ -96,6 +96,19 @@ impl ProbeSeries {
                         .filter(|_| analytic_pressure(case, p.position, 0.0).is_some())
                 })
                 .collect(),
+        }
+    }
+
+    /// Records every probe of `case` at time `t`: `value_of(probe)` (NaN where no particle
+    /// qualifies), and the analytical value beside the probes that have one. Collective when
+    /// `value_of` is (a sample over the ranks).
+    pub fn record(&mut self, case: &Case, t: f64, mut value_of: impl FnMut(&Probe) -> f64) {
+        self.times.push(t);
+        for (k, probe) in case.probes.iter().enumerate() {
+            self.values[k].push(value_of(probe));
+            if let Some(analytic) = self.analytic[k].as_mut() {
+                analytic.push(analytic_pressure(case, probe.position, t).unwrap_or(0.0));
+            }
         }
     }
 }
