@@ -246,34 +246,60 @@ fn operators_prints_the_lattice_table_and_the_accuracy_report() {
     }
 }
 
+/// `[launcher] chlmps run cases/jet-coarse.toml --max-steps STEPS --out OUT` on one rank
+/// (no mpirun), progress as plain lines on a piped stdout, stderr `stderr`; returns the child
+/// and its stdout with the first progress line read (the run has taken a step).
+fn one_rank_jet(
+    launcher: &[&str],
+    steps: usize,
+    out: &std::path::Path,
+    stderr: std::process::Stdio,
+) -> (
+    std::process::Child,
+    std::io::BufReader<std::process::ChildStdout>,
+) {
+    let (program, rest) = match launcher.split_first() {
+        Some((first, rest)) => (first.to_string(), rest),
+        None => (common::chlmps_binary().to_string(), &[][..]),
+    };
+    let mut command = std::process::Command::new(program);
+    command.args(rest);
+    if !launcher.is_empty() {
+        command.arg(common::chlmps_binary());
+    }
+    let steps = steps.to_string();
+    let mut child = command
+        .args([
+            "run",
+            "cases/jet-coarse.toml",
+            "--max-steps",
+            &steps,
+            "--out",
+        ])
+        .arg(out)
+        .env("CHLMPS_PROGRESS", "lines")
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .current_dir(common::repo_root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(stderr)
+        .spawn()
+        .expect("start chlmps");
+    let mut stdout = std::io::BufReader::new(child.stdout.take().unwrap());
+    let mut first = String::new();
+    std::io::BufRead::read_line(&mut stdout, &mut first).unwrap();
+    assert!(first.starts_with("step"), "{first}");
+    (child, stdout)
+}
+
 /// A run whose stdout is closed early (piped into `head`, a `less` that was quit) goes on to
 /// its end: no abort on SIGPIPE (PETSc's signal handler is off), no panic on the failed write.
 #[test]
 fn a_run_goes_on_when_its_stdout_is_closed() {
     let dir = scratch_dir("cli-closed-stdout");
     let out = dir.join("out");
-    let mut child = std::process::Command::new(common::chlmps_binary())
-        .args([
-            "run",
-            "cases/jet-coarse.toml",
-            "--max-steps",
-            "300",
-            "--out",
-        ])
-        .arg(&out)
-        .env("CHLMPS_PROGRESS", "lines")
-        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
-        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
-        .current_dir(common::repo_root())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("start chlmps");
-    // read the first progress line, then close the pipe, as `head -1` does
-    let mut stdout = std::io::BufReader::new(child.stdout.take().unwrap());
-    let mut first = String::new();
-    std::io::BufRead::read_line(&mut stdout, &mut first).unwrap();
-    assert!(first.starts_with("step"), "{first}");
+    let (mut child, stdout) = one_rank_jet(&[], 300, &out, std::process::Stdio::piped());
+    // the first progress line read, the pipe is closed, as `head -1` does
     drop(stdout);
     let (status, timed_out, _) = common::wait_with_limit(&mut child, LIMIT, false);
     let mut stderr = String::new();
@@ -290,28 +316,7 @@ fn a_run_goes_on_when_its_stdout_is_closed() {
 fn a_run_under_nohup_ignores_a_hang_up() {
     let dir = scratch_dir("cli-nohup");
     let out = dir.join("out");
-    let mut child = std::process::Command::new("nohup")
-        .arg(common::chlmps_binary())
-        .args([
-            "run",
-            "cases/jet-coarse.toml",
-            "--max-steps",
-            "1500",
-            "--out",
-        ])
-        .arg(&out)
-        .env("CHLMPS_PROGRESS", "lines")
-        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
-        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
-        .current_dir(common::repo_root())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .expect("start nohup chlmps");
-    let mut stdout = std::io::BufReader::new(child.stdout.take().unwrap());
-    let mut first = String::new();
-    std::io::BufRead::read_line(&mut stdout, &mut first).unwrap();
-    assert!(first.starts_with("step"), "{first}");
+    let (mut child, mut stdout) = one_rank_jet(&["nohup"], 1500, &out, std::process::Stdio::null());
     let hang_up = std::process::Command::new("kill")
         .args(["-HUP", &child.id().to_string()])
         .status()
