@@ -6,13 +6,17 @@
 //!   elliptical drop, whose front.csv and drop.csv are too (their series are in it);
 //! - the 2-rank checkpoint resumed on 1 rank agrees within the solver tolerance (rtol 1e-12:
 //!   max |dp| / max |p| <= 1e-6, positions within 1e-9 m);
+//! - rank 0 alone reads the checkpoint: a restart whose rank 1 cannot see the file (another
+//!   working directory, as on a host without the shared file system) continues bit for bit;
 //! - a checkpoint of another case is refused, naming both cases;
 //! - SIGTERM to one rank of a 2-rank run stops both after the same step, with exit code 5, a
 //!   checkpoint and a summary with status "interrupted"; the checkpoint restarts.
 
 mod common;
 
-use common::{mpirun_with_env, read_summary, scratch_dir, write_case, Finished};
+use common::{
+    mpirun_in_directories, mpirun_with_env, read_summary, scratch_dir, write_case, Finished,
+};
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -175,6 +179,42 @@ fn a_restart_on_four_ranks_keeps_the_bisection_and_continues_bit_for_bit() {
         .collect();
     assert_eq!(axes, ["x", "y", "y"], "{domain}");
     assert_eq!(domain["rebalances"], 0, "{domain}");
+}
+
+/// The checkpoint is given by a relative path that only rank 0's working directory holds:
+/// rank 1 starts in an empty directory. Rank 0 reads the file and sends rank 1 its share, so
+/// the restart runs and continues bit for bit. (When every rank read the file, rank 1 was
+/// refused the file while rank 0 went on, and the job hung.)
+#[test]
+fn a_restart_needs_the_checkpoint_on_rank_0_only() {
+    let (full, half, full_case) = full_and_half("restart-rank-0", "dambreak.toml", 10, 2, &[]);
+    let blind = full.with_file_name("no-checkpoint-here");
+    std::fs::create_dir_all(&blind).expect("create directory");
+    let resumed = full.with_file_name("resumed").display().to_string();
+    let finished = mpirun_in_directories(
+        &[&half, &blind],
+        &[("CHLMPS_FINAL_STATE", "1")],
+        &[
+            "run",
+            &full_case,
+            "--restart",
+            "checkpoint.bin",
+            "--out",
+            &resumed,
+            "--quiet",
+        ],
+        LIMIT,
+    );
+    ok(finished);
+    let resumed = Path::new(&resumed);
+    for name in ["final-state.csv", "probes.csv", "front.csv"] {
+        let (a, b) = (full.join(name), resumed.join(name));
+        assert!(
+            std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap(),
+            "{name} differs between the run in one go and the restart"
+        );
+    }
+    assert_eq!(read_summary(resumed)["results"]["restart_step"], 10);
 }
 
 /// `global id -> (kind, x, y, pressure)` of a final-state.csv.

@@ -19,6 +19,12 @@
 //! state ([`codec`], little-endian), and an FNV-1a checksum of all that. Rank 0 writes it to
 //! `FILE.tmp` and renames it over `FILE`, so a crash never leaves a torn checkpoint.
 //! A restart refuses a checkpoint of another case or another build, naming both.
+//!
+//! At a restart rank 0 alone reads the file and checks it; the other ranks get from it the
+//! checkpoint without its particles ([`Checkpoint::to_bytes_without_particles`], checked
+//! again by [`from_bytes`]), and every rank its particles as in a fresh start, sent by rank
+//! 0 (`MpiDomain::lay_out`). So one rank, not every rank, holds the whole state, and only
+//! rank 0 needs to see the file.
 
 pub mod codec;
 pub mod signals;
@@ -185,6 +191,21 @@ pub fn write(
     ranks: usize,
     state: &FlowState,
 ) -> std::io::Result<()> {
+    let bytes = to_bytes(case, ranks, state);
+    let mut temporary = path.as_os_str().to_owned();
+    temporary.push(".tmp");
+    let temporary = std::path::PathBuf::from(temporary);
+    {
+        use std::io::Write;
+        let mut file = std::fs::File::create(&temporary)?;
+        file.write_all(&bytes)?;
+        file.sync_all()?;
+    }
+    std::fs::rename(&temporary, path)
+}
+
+/// The file's bytes for `state` of `case` on `ranks` ranks, written by this build.
+fn to_bytes(case: &CaseIdentity, ranks: usize, state: &FlowState) -> Vec<u8> {
     let build = BuildIdentity::current();
     let mut e = Encoder::default();
     e.bytes.extend_from_slice(MAGIC);
@@ -199,24 +220,32 @@ pub fn write(
     state.encode(&mut e);
     let checksum = fnv1a(&e.bytes);
     e.u64(checksum);
-    let mut temporary = path.as_os_str().to_owned();
-    temporary.push(".tmp");
-    let temporary = std::path::PathBuf::from(temporary);
-    {
-        use std::io::Write;
-        let mut file = std::fs::File::create(&temporary)?;
-        file.write_all(&e.bytes)?;
-        file.sync_all()?;
+    e.bytes
+}
+
+impl Checkpoint {
+    /// This checkpoint without its particles, in the file's form ([`from_bytes`] reads it
+    /// back): what rank 0, which alone reads the file at a restart, sends the other ranks,
+    /// whose particles come as their shares (`MpiDomain::lay_out`).
+    pub fn to_bytes_without_particles(&mut self) -> Vec<u8> {
+        let particles = std::mem::take(&mut self.state.particles);
+        let bytes = to_bytes(&self.case, self.ranks, &self.state);
+        self.state.particles = particles;
+        bytes
     }
-    std::fs::rename(&temporary, path)
 }
 
 /// Reads the checkpoint at `path` and checks that it belongs to `case` and to this build.
 /// Errors name the file and, for a mismatch, both sides.
 pub fn read(path: &Path, case: &CaseIdentity) -> Result<Checkpoint, String> {
+    let bytes = std::fs::read(path)
+        .map_err(|e| format!("{}: cannot read the checkpoint: {e}", path.display()))?;
+    from_bytes(&bytes, path, case)
+}
+
+/// [`read`] for the bytes of the file at `path` (named in the errors).
+pub fn from_bytes(bytes: &[u8], path: &Path, case: &CaseIdentity) -> Result<Checkpoint, String> {
     let name = path.display();
-    let bytes =
-        std::fs::read(path).map_err(|e| format!("{name}: cannot read the checkpoint: {e}"))?;
     if bytes.len() < MAGIC.len() + 16 || &bytes[..MAGIC.len()] != MAGIC {
         return Err(format!("{name}: not a chlmps checkpoint"));
     }

@@ -9,9 +9,9 @@
 //! particles, README "Benchmarks"; taken as 2 KB), shared by the hosts in proportion to their
 //! ranks, and `build` what a rank spends holding the whole initial state before it has its
 //! share (about 0.05 KB per particle measured at 8 ranks; taken as 0.2 KB), for the `holders`
-//! on the host: rank 0 alone in a fresh flow run (it builds the particles and sends each rank
-//! its share), every rank in a restart (each reads the whole checkpoint) and in a diffusion
-//! run (each builds the lattice); by `check`, which builds that state once and runs nothing,
+//! on the host: rank 0 alone in a flow run (it builds the particles, or reads a restart's
+//! checkpoint, and sends each rank its share), every rank in a diffusion run (each builds
+//! the lattice); by `check`, which builds that state once and runs nothing,
 //! `N build`. The count: the fluid and wall lattice of a
 //! tank or dam break, the plate, inflow, jet column and the two sheets along the plate of a
 //! developed jet (18 240 + 25 600 at 2.5 mm for `jet.toml`; 21 440 in the bench's state at
@@ -264,7 +264,7 @@ mod tests {
         assert!(verdict(&fine, Path::new("h.toml"), run, gigabytes).is_ok());
         // a host with 1 of 64 ranks carries 1/64 of the run: 2.4 10^7 particles fit in 24 GB
         // there (2 KB / 64 + 0.2 KB per particle: 5.6 GB), not on a host with all 64 if each
-        // holds the whole state (a restart), but if only rank 0 does (a fresh run: 54 GB / 24)
+        // holds the whole state (as in a diffusion run), but if only rank 0 does (a fresh run: 54 GB / 24)
         let big = Case::from_str(
             &text.replacen("d0 = 0.005 ", "d0 = 0.00005 ", 1),
             Path::new("b"),

@@ -4,7 +4,7 @@
 //! Exit codes: 0 success; 2 bad input (command line, case file, a `--restart` checkpoint
 //! that does not fit, or PETSc options that the pressure solver's `KSPSetFromOptions`
 //! rejects), reported once by rank 0, every rank exiting cleanly since every rank reads the
-//! same input; 1 an I/O failure; 3 any other PETSc error; 4 a diverged or blown-up run;
+//! same input (a checkpoint is read by rank 0, which tells the others what it found); 1 an I/O failure; 3 any other PETSc error; 4 a diverged or blown-up run;
 //! 5 a flow run stopped by SIGINT, SIGTERM, SIGHUP, SIGUSR1 or SIGUSR2 after writing its
 //! checkpoint and a summary with
 //! status `interrupted` (every rank stops at the same step). A diverged KSP solve is also collective (the
@@ -19,6 +19,7 @@ mod output_dir;
 pub mod petsc_args;
 mod plot;
 mod provenance;
+mod restart;
 mod run;
 
 use clap::{CommandFactory, Parser, Subcommand};

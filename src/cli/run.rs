@@ -4,6 +4,7 @@
 use super::memory_check;
 use super::petsc_args::OptionSources;
 use super::provenance::{self, RunStart};
+use super::restart;
 use super::{output_dir, Failure, RunArgs};
 use crate::case::{Case, Geometry};
 use crate::checkpoint::{self, signals::StopRequest, CaseIdentity};
@@ -101,55 +102,6 @@ fn options_failure(failure: Failure, sources: &OptionSources) -> Failure {
     }
 }
 
-/// Reads the `--restart` checkpoint (every rank) before anything is written: a checkpoint of
-/// another case or build, or a case type that cannot be continued, is bad input (and so is
-/// `--max-steps` for a case that has no flow steps to count).
-fn read_restart(
-    case: &Case,
-    args: &RunArgs,
-) -> Result<Option<(String, checkpoint::Checkpoint)>, Failure> {
-    if args.max_steps.is_some() && !case.geometry.is_flow() {
-        return Err(Failure::Input(format!(
-            "{}: --max-steps applies to flow cases only (tank, jet, dam-break and \
-             elliptical-drop geometries); a \"{}\" run ends at time.end (or when steady)",
-            args.case.display(),
-            case.geometry.kind_name()
-        )));
-    }
-    let Some(path) = &args.restart else {
-        return Ok(None);
-    };
-    // The flow cases write checkpoints; the grid Poisson and diffusion cases have none.
-    if !case.geometry.is_flow() {
-        return Err(Failure::Input(format!(
-            "{}: --restart applies to flow cases only (tank, jet, dam-break and \
-             elliptical-drop geometries), which write checkpoints",
-            args.case.display()
-        )));
-    }
-    let checkpoint =
-        checkpoint::read(path, &CaseIdentity::of(case, &args.case)).map_err(Failure::Input)?;
-    let (step, t) = (checkpoint.state.step, checkpoint.state.t);
-    // A restart that would run no step is a mistake, not a finished run.
-    let end = case.time.as_ref().map_or(f64::INFINITY, |time| time.end);
-    if end <= t * (1.0 + 1e-12) {
-        return Err(Failure::Input(format!(
-            "{}: time.end = {end} s, but the checkpoint {} is at t = {t} s (step {step}): \
-             raise time.end to run further",
-            args.case.display(),
-            path.display()
-        )));
-    }
-    if let Some(max_steps) = args.max_steps.filter(|&max| max <= step) {
-        return Err(Failure::Input(format!(
-            "--max-steps {max_steps} counts the steps from t = 0, and the checkpoint {} is at \
-             step {step}: give more than {step} to run further",
-            path.display()
-        )));
-    }
-    Ok(Some((path.display().to_string(), checkpoint)))
-}
-
 fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Result<(), Failure> {
     let started = Instant::now();
     let run_start = RunStart::now();
@@ -160,10 +112,10 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
         .out
         .clone()
         .unwrap_or_else(|| default_output_dir(&args.case));
-    let restart = read_restart(&case, args)?;
-    // a fresh flow run's state is built by rank 0 alone; a restart's checkpoint and the
-    // diffusion lattice are held by every rank
-    let every_rank_holds_all = args.restart.is_some() || !case.geometry.is_flow();
+    let restart = restart::read_restart(world, &case, args)?;
+    // a fresh flow run's state is built by rank 0 alone, a restart's checkpoint read by rank
+    // 0 alone; the diffusion lattice is built by every rank
+    let every_rank_holds_all = !case.geometry.is_flow();
     memory_check::check_every_host(world, &case, &args.case, every_rank_holds_all)?;
     let petsc = Petsc::initialize(&petsc_argv(petsc_cli, &case.petsc.options))?;
     let sources = OptionSources::new(

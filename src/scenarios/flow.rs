@@ -205,8 +205,8 @@ pub fn run(
             (Some((path, checkpoint.ranks)), particles, state)
         }
     };
-    // Rank 0 built the particles and sends each rank its share, or every rank read the same
-    // checkpoint and keeps its share. The imbalanced start is a hook for the balancing test.
+    // Rank 0 built the particles, or read them from the checkpoint, and sends each rank its
+    // share. The imbalanced start is a hook for the balancing test.
     let start = if std::env::var_os(START_ON_RANK_ZERO).is_some() {
         Start::AllOnFirstRank
     } else {
@@ -220,12 +220,8 @@ pub fn run(
         settled: state.settled_imbalance,
     });
     phases
-        .time("halo_and_migration", || match saved {
-            None => {
-                domain.distribute_from_first(&mut particles, start, model.halo_width());
-                Ok(())
-            }
-            saved => domain.lay_out(&mut particles, saved, start, model.halo_width()),
+        .time("halo_and_migration", || {
+            domain.lay_out(&mut particles, saved, start, model.halo_width())
         })
         .map_err(FlowFailure::Input)?;
     // Fits read halo copies, which must then be at the positions of the end of the step.

@@ -246,6 +246,43 @@ pub fn mpirun_command(ranks: usize, env: &[(&str, &str)]) -> Command {
     command
 }
 
+/// `mpirun` with one rank in each of `dirs`, as its working directory (Open MPI's MPMD form,
+/// `-n 1 --wdir DIR chlmps ARGS : -n 1 --wdir DIR2 chlmps ARGS ...`), each given `args`
+/// and the environment `env`: ranks that see different files, as on hosts without a shared
+/// file system.
+pub fn mpirun_in_directories(
+    dirs: &[&Path],
+    env: &[(&str, &str)],
+    args: &[&str],
+    limit: Duration,
+) -> Finished {
+    let _guard = one_mpi_job_at_a_time();
+    let mut command = Command::new("setsid");
+    command
+        .arg("mpirun")
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .args(["--bind-to", "none"]);
+    if dirs.len() > 2 {
+        command.arg("--oversubscribe");
+    }
+    for (name, value) in env {
+        command.env(name, value).args(["-x", name]);
+    }
+    for (k, dir) in dirs.iter().enumerate() {
+        if k > 0 {
+            command.arg(":");
+        }
+        command
+            .args(["-n", "1", "--wdir"])
+            .arg(dir)
+            .arg(chlmps_binary())
+            .args(args);
+    }
+    command.current_dir(repo_root());
+    run_in_session(command, limit, true)
+}
+
 /// Reads `dir/summary.json`.
 pub fn read_summary(dir: &Path) -> serde_json::Value {
     let path = dir.join("summary.json");

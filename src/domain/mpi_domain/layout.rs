@@ -46,10 +46,6 @@ impl MpiDomain {
     ) {
         let size = self.counts.len();
         self.band = halo_width;
-        assert!(
-            self.rank() == 0 || particles.is_empty(),
-            "only rank 0 holds the particles before they are distributed"
-        );
         self.layout = match start {
             Start::Balanced => {
                 let mut cuts = if self.rank() == 0 {
@@ -62,12 +58,23 @@ impl MpiDomain {
             }
             Start::AllOnFirstRank => Bisection::all_on_first(size),
         };
+        self.scatter_from_first(particles);
+        self.settle(start);
+    }
+
+    /// Sends every particle of rank 0 (the other ranks' stores empty) to its owner in this
+    /// domain's layout, as in a migration; each rank's share becomes the start
+    /// ([`MpiDomain::take_shares`]). Collective.
+    fn scatter_from_first(&mut self, particles: &mut Particles) {
+        assert!(
+            self.rank() == 0 || particles.is_empty(),
+            "only rank 0 holds the particles before they are distributed"
+        );
         // the scatter is the start, not a migration of the run: the report does not count it
         let migrated = self.migrated;
         self.migrate(particles);
         self.migrated = migrated;
         self.take_shares(particles);
-        self.settle(start);
     }
 
     /// The balanced cuts of `particles` (all owned) for this domain's ranks, rule and band.
@@ -87,12 +94,13 @@ impl MpiDomain {
         };
     }
 
-    /// Keeps this rank's share of `particles` (all owned, the same on every rank): in the
-    /// `saved` layout of a checkpoint written on this rank count, so that a restart
-    /// decomposes as the run did and continues bit for bit (whatever the rule; the next
-    /// rebalance follows it), otherwise balanced as `start` says, for a halo of `halo_width`.
-    /// Collective. Err (naming the checkpoint) if a layout for this rank count is not a tree
-    /// of cuts.
+    /// Sends each rank its share of `particles`, which rank 0 alone holds (all owned; the
+    /// other ranks' stores empty), as read from a checkpoint: in the `saved` layout of a
+    /// checkpoint written on this rank count, so that a restart decomposes as the run did
+    /// and continues bit for bit (whatever the rule; the next rebalance follows it),
+    /// otherwise balanced as `start` says, for a halo of `halo_width`
+    /// ([`MpiDomain::distribute_from_first`]). Collective. Err (naming the checkpoint) if a
+    /// layout for this rank count is not a tree of cuts.
     pub fn lay_out(
         &mut self,
         particles: &mut Particles,
@@ -113,7 +121,7 @@ impl MpiDomain {
                 })?;
                 self.resume(particles, layout, saved.settled);
             }
-            _ => self.distribute(particles, start, halo_width),
+            _ => self.distribute_from_first(particles, start, halo_width),
         }
         Ok(())
     }
@@ -146,16 +154,19 @@ impl MpiDomain {
         (self.layout.encode(), self.settled)
     }
 
-    /// Keeps this rank's share of `particles` (every rank holds all of them, as read from a
-    /// checkpoint) in `layout`, with `settled` the imbalance after the last balance, so that
-    /// a restart on the same rank count decomposes as the run did. Collective.
-    pub fn resume(&mut self, particles: &mut Particles, layout: Bisection, settled: f64) {
+    /// Sends each rank its share of `particles` (all on rank 0, as read from a checkpoint)
+    /// in `layout`, with `settled` the imbalance after the last balance, so that a restart on
+    /// the same rank count decomposes as the run did. Each rank then holds its particles
+    /// sorted by global id, as the run that wrote the checkpoint did after its last step.
+    /// Collective.
+    fn resume(&mut self, particles: &mut Particles, layout: Bisection, settled: f64) {
         assert_eq!(
             layout.ranks(),
             self.counts.len(),
             "a layout for another rank count"
         );
-        self.keep_share(particles, layout);
+        self.layout = layout;
+        self.scatter_from_first(particles);
         // (on 1 rank there are no cuts to keep)
         self.layout_from_checkpoint = self.counts.len() > 1;
         self.settled = settled;
