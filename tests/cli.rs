@@ -1,9 +1,10 @@
 //! The command itself: `--version`, `--help`, `check` on the shipped cases, and PETSc's own
-//! `-help` reaching PETSc through `chlmps run`, which then stops without running the case.
+//! `-help` reaching PETSc through `chlmps run`, which then stops without running the case,
+//! and a 2-rank run whose case file only rank 0 can see.
 
 mod common;
 
-use common::{chlmps, mpirun, scratch_dir};
+use common::{chlmps, mpirun, mpirun_in_directories, mpirun_with_env, scratch_dir};
 use std::time::Duration;
 
 const LIMIT: Duration = Duration::from_secs(60);
@@ -333,4 +334,31 @@ fn a_run_under_nohup_ignores_a_hang_up() {
     let summary = common::read_summary(&out);
     assert_eq!(summary["status"], "stopped-at-step-limit", "{rest}");
     assert_eq!(summary["steps"], 1500);
+}
+
+/// Rank 0 alone reads the case file and sends its text to the other ranks: a 2-rank run whose
+/// rank 1 starts in a directory without the (relative) case file runs, and gives the same
+/// bytes as a run in which both ranks see it. (When every rank read the file, rank 1 stopped
+/// on it while rank 0 went on, and the job hung.)
+#[test]
+fn a_run_needs_its_case_file_on_rank_0_only() {
+    let dir = scratch_dir("case-on-rank-0");
+    let blind = dir.join("no-case-here");
+    std::fs::create_dir_all(&blind).expect("create directory");
+    let (seen, split) = (dir.join("both-see-it"), dir.join("rank-0-sees-it"));
+    let (seen_out, split_out) = (seen.display().to_string(), split.display().to_string());
+    fn args(out: &str) -> [&str; 7] {
+        let case = "cases/hydrostatic.toml";
+        ["run", case, "--quiet", "--max-steps", "5", "--out", out]
+    }
+    let env = [("CHLMPS_FINAL_STATE", "1")];
+    let finished = mpirun_with_env(2, &env, &args(&seen_out), LIMIT);
+    assert_eq!(finished.code, Some(0), "{}", finished.describe());
+    let root = common::repo_root();
+    let finished = mpirun_in_directories(&[&root, &blind], &env, &args(&split_out), LIMIT);
+    assert_eq!(finished.code, Some(0), "{}", finished.describe());
+    for name in ["probes.csv", "final-state.csv"] {
+        let read = |d: &std::path::Path| std::fs::read(d.join(name)).expect(name);
+        assert!(read(&seen) == read(&split), "{name} differs");
+    }
 }

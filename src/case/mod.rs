@@ -66,11 +66,15 @@ impl Case {
 
     /// [`Case::load`], and the file's text as it was read.
     pub fn load_with_text(path: &Path) -> Result<(Case, String), CaseError> {
-        let file = path.display().to_string();
-        let text =
-            std::fs::read_to_string(path).map_err(|error| CaseError::unreadable(&file, &error))?;
-        let case = load::parse_and_validate(&text, &file)?;
+        let text = Case::read_text(path)?;
+        let case = Case::from_str(&text, path)?;
         Ok((case, text))
+    }
+
+    /// The text of the case file at `path` (not parsed).
+    pub fn read_text(path: &Path) -> Result<String, CaseError> {
+        std::fs::read_to_string(path)
+            .map_err(|error| CaseError::unreadable(&path.display().to_string(), &error))
     }
 
     /// Parses and validates `text`; `path_for_messages` names the file in errors.

@@ -13,6 +13,7 @@
 //! rank waits forever for a peer that has stopped.
 
 mod check;
+mod first_rank;
 mod memory_check;
 mod operators;
 mod output_dir;

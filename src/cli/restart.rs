@@ -1,10 +1,9 @@
 //! `chlmps run --restart FILE`: reading the checkpoint, on rank 0 alone, and the checks of
 //! a restart that are made before anything is written.
 
-use super::{Failure, RunArgs};
+use super::{first_rank, Failure, RunArgs};
 use crate::case::Case;
 use crate::checkpoint::{self, CaseIdentity, Checkpoint};
-use crate::domain::exchange::broadcast_vec;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
 use std::path::Path;
@@ -59,10 +58,6 @@ pub fn read_restart(
     Ok(Some((path.display().to_string(), checkpoint)))
 }
 
-/// The first byte of what rank 0 sends: the checkpoint follows, or the reason it was refused.
-const READ: u8 = 1;
-const REFUSED: u8 = 0;
-
 /// The checkpoint at `path`, read and checked against `case` by rank 0, which keeps it
 /// whole; the other ranks get it without its particles (which they are sent as their shares
 /// at the start of the run), so only rank 0 holds the whole state, and only rank 0 needs to
@@ -74,25 +69,16 @@ fn read_on_first_rank(
     case: &CaseIdentity,
 ) -> Result<Checkpoint, Failure> {
     let mut read = (world.rank() == 0).then(|| checkpoint::read(path, case));
-    let mut message = match read.as_mut() {
-        Some(Ok(checkpoint)) => [vec![READ], checkpoint.to_bytes_without_particles()].concat(),
-        Some(Err(refusal)) => [&[REFUSED], refusal.as_bytes()].concat(),
-        None => Vec::new(),
-    };
-    if world.size() > 1 {
-        broadcast_vec(world, 0, &mut message);
-    }
-    if let Some(read) = read {
-        return read.map_err(Failure::Input);
-    }
-    match message.split_first() {
+    let sent = read.as_mut().map(|result| match result {
+        Ok(checkpoint) => Ok(checkpoint.to_bytes_without_particles()),
+        Err(refusal) => Err(refusal.clone()),
+    });
+    let shared = first_rank::share(world, sent).map_err(Failure::Input)?;
+    match read {
+        Some(read) => read.map_err(Failure::Input),
         // Rank 0 accepted it, so this fails only if this rank runs another executable than
         // rank 0 (the build identity differs): this rank's own failure, which ends the job.
-        Some((&READ, bytes)) => checkpoint::from_bytes(bytes, path, case)
+        None => checkpoint::from_bytes(&shared, path, case)
             .map_err(|e| Failure::Io(format!("rank 0's checkpoint, as sent: {e}"))),
-        Some((_, refusal)) => Err(Failure::Input(
-            String::from_utf8_lossy(refusal).into_owned(),
-        )),
-        None => unreachable!("rank 0 sends a tag byte at least"),
     }
 }

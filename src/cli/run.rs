@@ -1,6 +1,7 @@
 //! `chlmps run`: MPI start-up, the case, PETSc start-up with the options in their order of
 //! precedence, the scenario, and `summary.json`.
 
+use super::first_rank;
 use super::memory_check;
 use super::petsc_args::OptionSources;
 use super::provenance::{self, RunStart};
@@ -106,8 +107,13 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
     let started = Instant::now();
     let run_start = RunStart::now();
     let rank0 = world.rank() == 0;
-    let (case, case_text) =
-        Case::load_with_text(&args.case).map_err(|e| Failure::Input(e.to_string()))?;
+    // rank 0 reads the file, every rank parses and checks the same text
+    let case_text = first_rank::share_text(
+        world,
+        rank0.then(|| Case::read_text(&args.case).map_err(|e| e.to_string())),
+    )
+    .map_err(Failure::Input)?;
+    let case = Case::from_str(&case_text, &args.case).map_err(|e| Failure::Input(e.to_string()))?;
     let out_dir = args
         .out
         .clone()

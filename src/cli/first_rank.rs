@@ -1,0 +1,50 @@
+//! Input files that rank 0 alone reads, sending what it found to the other ranks: the case
+//! file (`chlmps run`) and a restart's checkpoint (src/cli/restart.rs). So only rank 0's
+//! host needs to see them, and every rank meets a refusal at the same point, with rank 0's
+//! message: before, each rank read the files itself, and a rank that could not see one
+//! (a host without the shared file system, another working directory) stopped while the
+//! others waited for it in their next collective call, for ever.
+
+use crate::domain::exchange::broadcast_vec;
+use mpi::topology::SimpleCommunicator;
+use mpi::traits::*;
+
+/// The first byte of what rank 0 sends: what it read follows, or why it could not.
+const READ: u8 = 1;
+const REFUSED: u8 = 0;
+
+/// Rank 0's `read` (which it passes, and the other ranks do not: `None`), on every rank: the
+/// bytes it read, or the reason it could not. Collective.
+pub fn share(
+    world: &SimpleCommunicator,
+    read: Option<Result<Vec<u8>, String>>,
+) -> Result<Vec<u8>, String> {
+    assert_eq!(
+        read.is_some(),
+        world.rank() == 0,
+        "rank 0, and only rank 0, reads"
+    );
+    if world.size() == 1 {
+        return read.expect("rank 0 read");
+    }
+    let mut message = match read {
+        Some(Ok(bytes)) => [vec![READ], bytes].concat(),
+        Some(Err(refusal)) => [&[REFUSED], refusal.as_bytes()].concat(),
+        None => Vec::new(),
+    };
+    broadcast_vec(world, 0, &mut message);
+    match message.split_first() {
+        Some((&READ, bytes)) => Ok(bytes.to_vec()),
+        Some((_, refusal)) => Err(String::from_utf8_lossy(refusal).into_owned()),
+        None => unreachable!("rank 0 sends a tag byte at least"),
+    }
+}
+
+/// [`share`] for a text file's contents (`read` returns them as a `String`).
+pub fn share_text(
+    world: &SimpleCommunicator,
+    read: Option<Result<String, String>>,
+) -> Result<String, String> {
+    share(world, read.map(|result| result.map(String::into_bytes)))
+        .map(|bytes| String::from_utf8(bytes).expect("rank 0 read it as UTF-8 text"))
+}
