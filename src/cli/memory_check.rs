@@ -9,9 +9,8 @@
 //! particles, README "Benchmarks"; taken as 2 KB), shared by the hosts in proportion to their
 //! ranks, and `build` what a rank spends holding the whole initial state before it has its
 //! share (about 0.05 KB per particle measured at 8 ranks; taken as 0.2 KB), for the `holders`
-//! on the host: rank 0 alone in a flow run (it builds the particles, or reads a restart's
-//! checkpoint, and sends each rank its share), every rank in a diffusion run (each builds
-//! the lattice); by `check`, which builds that state once and runs nothing,
+//! on the host: rank 0 alone (it builds the particles or the diffusion lattice, or reads a
+//! restart's checkpoint, and sends each rank its share); by `check`, which builds that state once and runs nothing,
 //! `N build`. The count: the fluid and wall lattice of a
 //! tank or dam break, the plate, inflow, jet column and the two sheets along the plate of a
 //! developed jet (18 240 + 25 600 at 2.5 mm for `jet.toml`; 21 440 in the bench's state at
@@ -97,14 +96,13 @@ pub fn check(case: &Case, path: &Path, asker: Asker) -> Result<(), Failure> {
 }
 
 /// [`check`] on every rank of `world`, each for its own host (the ranks of a host counted by
-/// `MPI_Comm_split_type`, and `every_rank_holds_all` or else rank 0 alone holding the whole
-/// initial state): all stop together if any refuses. Rank 0 reports the failure, and where
+/// `MPI_Comm_split_type`, and rank 0 alone holding the whole initial state): all stop
+/// together if any refuses. Rank 0 reports the failure, and where
 /// rank 0's host has room the refusing ranks say why. Collective.
 pub fn check_every_host(
     world: &SimpleCommunicator,
     case: &Case,
     path: &Path,
-    every_rank_holds_all: bool,
 ) -> Result<(), Failure> {
     let rank0 = world.rank() == 0;
     let host = world.split_shared(world.rank());
@@ -118,11 +116,7 @@ pub fn check_every_host(
     let asker = Asker::Run {
         ranks_on_host,
         ranks: world.size() as usize,
-        holders: match (every_rank_holds_all, first_rank_on_host) {
-            (true, _) => ranks_on_host,
-            (false, 0) => 1,
-            (false, _) => 0,
-        },
+        holders: usize::from(first_rank_on_host == 0),
     };
     let memory = check(case, path, asker);
     let max_over_ranks = |flag: bool| {
@@ -264,7 +258,7 @@ mod tests {
         assert!(verdict(&fine, Path::new("h.toml"), run, gigabytes).is_ok());
         // a host with 1 of 64 ranks carries 1/64 of the run: 2.4 10^7 particles fit in 24 GB
         // there (2 KB / 64 + 0.2 KB per particle: 5.6 GB), not on a host with all 64 if each
-        // holds the whole state (as in a diffusion run), but if only rank 0 does (a fresh run: 54 GB / 24)
+        // held the whole state, but if only rank 0 does (a fresh run: 54 GB / 24)
         let big = Case::from_str(
             &text.replacen("d0 = 0.005 ", "d0 = 0.00005 ", 1),
             Path::new("b"),

@@ -119,10 +119,7 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
         .clone()
         .unwrap_or_else(|| default_output_dir(&args.case));
     let restart = restart::read_restart(world, &case, args)?;
-    // a fresh flow run's state is built by rank 0 alone, a restart's checkpoint read by rank
-    // 0 alone; the diffusion lattice is built by every rank
-    let every_rank_holds_all = !case.geometry.is_flow();
-    memory_check::check_every_host(world, &case, &args.case, every_rank_holds_all)?;
+    memory_check::check_every_host(world, &case, &args.case)?;
     let petsc = Petsc::initialize(&petsc_argv(petsc_cli, &case.petsc.options))?;
     let sources = OptionSources::new(
         petsc_cli,

@@ -19,8 +19,9 @@
 //!   phi^n_i| / dt < time.steady_tolerance` (steady mode) or `t >= time.end`. Implicit steps are
 //!   unconditionally stable, so dt only sets how many steps the march takes.
 //!
-//! Distribution: the same decomposition as the flow cases ([`MpiDomain`]): every rank builds
-//! the lattice, keeps its box (balanced by particle count; `--decomposition`) and receives
+//! Distribution: the same decomposition as the flow cases ([`MpiDomain`]): rank 0 builds
+//! the lattice and sends each rank its box (balanced by particle count; `--decomposition`);
+//! each rank receives
 //! halo copies within `re` of it (the lattice is static: one halo build serves the whole
 //! run). Owned unknowns get contiguous global rows after the rank's offset (exclusive
 //! scan), halo unknowns their owner's row; the Dirichlet values travel as the halo copies' `pressure`. The solution
@@ -52,7 +53,7 @@ use serde::Serialize;
 use std::io::Write;
 use std::path::Path;
 
-/// The whole lattice, as every rank builds it: every node an owned particle (unknowns are
+/// The whole lattice, as rank 0 builds it: every node an owned particle (unknowns are
 /// [`ParticleKind::Fluid`], the sides [`ParticleKind::Dirichlet`] with their value in
 /// `pressure`), global id `j (N + 1) + i`.
 pub struct DiffusionLattice {
@@ -66,10 +67,16 @@ pub fn halo_width(case: &Case, spacing: f64) -> f64 {
     case.particles.re_over_d0 * spacing
 }
 
+/// The unknowns and the spacing of `geometry`'s lattice (without building it).
+fn lattice_sizes(geometry: &UnitSquareGeometry) -> (usize, f64) {
+    let n = geometry.divisions as usize;
+    ((n - 1) * (n - 1), geometry.spacing())
+}
+
 /// Builds the lattice of `geometry`.
 pub fn build_lattice(geometry: &UnitSquareGeometry) -> DiffusionLattice {
     let n = geometry.divisions as usize;
-    let spacing = geometry.spacing();
+    let (unknowns, spacing) = lattice_sizes(geometry);
     let mut particles = Particles::with_capacity((n + 1) * (n + 1));
     for j in 0..=n {
         for i in 0..=n {
@@ -86,7 +93,7 @@ pub fn build_lattice(geometry: &UnitSquareGeometry) -> DiffusionLattice {
     }
     DiffusionLattice {
         particles,
-        unknowns: (n - 1) * (n - 1),
+        unknowns,
         spacing,
     }
 }
@@ -297,16 +304,17 @@ pub fn run(
     iterations: &mut Vec<i32>,
     decomposition: AxisRule,
 ) -> Result<(DiffusionResult, Solver), DiffusionFailure> {
-    let DiffusionLattice {
-        mut particles,
-        unknowns,
-        spacing,
-    } = phases.time("setup", || build_lattice(geometry));
-    let total_particles = particles.len();
+    // Rank 0 alone builds the lattice and sends each rank its share.
+    let (unknowns, spacing) = lattice_sizes(geometry);
+    let total_particles = (geometry.divisions as usize + 1).pow(2);
+    let mut particles = phases.time("setup", || match comm.rank() {
+        0 => build_lattice(geometry).particles,
+        _ => Particles::new(),
+    });
     let mut domain = MpiDomain::new(comm, decomposition);
     let width = halo_width(case, spacing);
     phases.time("halo_and_migration", || {
-        domain.distribute(&mut particles, Start::Balanced, width);
+        domain.distribute_from_first(&mut particles, Start::Balanced, width);
         domain.migrate_and_build_halo(&mut particles, width);
     });
     let operators = phases.time("neighbours", || {

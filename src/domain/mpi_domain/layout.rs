@@ -18,26 +18,13 @@ pub struct SavedLayout<'a> {
 }
 
 impl MpiDomain {
-    /// Keeps this rank's share of `particles`, which every rank built identically (all owned,
-    /// no halo): its box of balanced cuts computed from all of them (no message needed), or,
-    /// under [`Start::AllOnFirstRank`], everything on rank 0; `halo_width` is the halo the
-    /// run will build (the cuts keep it small). Collective.
-    pub fn distribute(&mut self, particles: &mut Particles, start: Start, halo_width: f64) {
-        self.band = halo_width;
-        let layout = match start {
-            Start::Balanced => self.balanced_layout(particles),
-            Start::AllOnFirstRank => Bisection::all_on_first(self.counts.len()),
-        };
-        self.keep_share(particles, layout);
-        self.settle(start);
-    }
-
-    /// [`MpiDomain::distribute`] for particles that rank 0 alone built (all owned; the other
-    /// ranks' stores empty): rank 0 computes the cuts from them and broadcasts the tree, and
-    /// each particle goes to its owner as in a migration. Each rank then holds, sorted by
-    /// global id, the share `distribute` keeps from a store that every rank built (the same
-    /// tree from the same particles, the same values copied): the same run bit for bit, with
-    /// one rank instead of every rank holding the whole initial state. Collective.
+    /// Sends each rank its share of `particles`, which rank 0 alone holds (all owned, no
+    /// halo; the other ranks' stores empty): rank 0 computes balanced cuts from them for a
+    /// halo of `halo_width` (the cuts keep it small) and broadcasts the tree, or, under
+    /// [`Start::AllOnFirstRank`], everything stays on rank 0; each particle goes to its owner
+    /// as in a migration, and each rank holds its share sorted by global id. (Until
+    /// 2026-12-21 every rank built the whole state and kept its share of the same tree: the
+    /// shares, and so the runs, are the same bit for bit.) Collective.
     pub fn distribute_from_first(
         &mut self,
         particles: &mut Particles,
@@ -124,19 +111,6 @@ impl MpiDomain {
             _ => self.distribute_from_first(particles, start, halo_width),
         }
         Ok(())
-    }
-
-    /// Takes `layout` and keeps this rank's share of `particles` (all owned, no halo, the
-    /// same on every rank), sorted by global id; the counts of every rank. Collective.
-    fn keep_share(&mut self, particles: &mut Particles, layout: Bisection) {
-        let rank = self.rank();
-        self.layout = layout;
-        let keep: Vec<bool> = particles
-            .owned()
-            .map(|i| self.layout.owner(&particles.position[i]) == rank)
-            .collect();
-        particles.retain_owned(|i| keep[i]);
-        self.take_shares(particles);
     }
 
     /// This rank's share in `particles` (all owned, no halo) becomes the start: sorted by
