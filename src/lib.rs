@@ -7,6 +7,7 @@ pub mod case;
 pub mod checkpoint;
 pub mod cli;
 pub mod domain;
+pub mod first_rank;
 pub mod fluid;
 pub mod geometry;
 pub mod kernel;

@@ -400,3 +400,24 @@ fn a_failure_on_one_rank_alone_aborts_the_job_instead_of_hanging() {
     );
     assert!(!out.join("summary.json").exists(), "summary.json");
 }
+
+/// A panic (a bug) on one rank alone ends the job: rank 1 panics before step 3 while rank 0
+/// goes into the step's exchanges; rank 1's panic hook aborts the MPI job (exit 101) instead
+/// of leaving rank 0 waiting (unwinding alone ends in an `MPI_Finalize` that waits too).
+#[test]
+fn a_panic_on_one_rank_alone_aborts_the_job_instead_of_hanging() {
+    let (case, out, out_str) = coarse_tank("stranded-panic");
+    let args = ["run", &case, "--out", &out_str, "--quiet"];
+    let finished = mpirun_with_env(2, &[("CHLMPS_FAIL_AT", "1:3:panic")], &args, LIMIT);
+    assert!(!finished.timed_out, "hung: {}", finished.describe());
+    assert!(finished.survivors.is_empty(), "{}", finished.describe());
+    assert_eq!(finished.code, Some(101), "{}", finished.describe());
+    assert!(
+        finished
+            .stderr
+            .contains("a failure injected on rank 1 (CHLMPS_FAIL_AT)"),
+        "{}",
+        finished.describe()
+    );
+    assert!(!out.join("summary.json").exists(), "summary.json");
+}

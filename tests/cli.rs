@@ -1,10 +1,10 @@
 //! The command itself: `--version`, `--help`, `check` on the shipped cases, and PETSc's own
 //! `-help` reaching PETSc through `chlmps run`, which then stops without running the case,
-//! and a 2-rank run whose case file only rank 0 can see.
+//! and 2-rank runs whose case file or `CHLMPS_*` variables only rank 0 sees.
 
 mod common;
 
-use common::{chlmps, mpirun, mpirun_in_directories, mpirun_with_env, scratch_dir};
+use common::{chlmps, mpirun, mpirun_ranks_apart, mpirun_with_env, scratch_dir, RankSetting};
 use std::time::Duration;
 
 const LIMIT: Duration = Duration::from_secs(60);
@@ -355,10 +355,55 @@ fn a_run_needs_its_case_file_on_rank_0_only() {
     let finished = mpirun_with_env(2, &env, &args(&seen_out), LIMIT);
     assert_eq!(finished.code, Some(0), "{}", finished.describe());
     let root = common::repo_root();
-    let finished = mpirun_in_directories(&[&root, &blind], &env, &args(&split_out), LIMIT);
+    let ranks = [
+        RankSetting {
+            dir: &root,
+            env: &env,
+        },
+        RankSetting {
+            dir: &blind,
+            env: &env,
+        },
+    ];
+    let finished = mpirun_ranks_apart(&ranks, &args(&split_out), LIMIT);
     assert_eq!(finished.code, Some(0), "{}", finished.describe());
     for name in ["probes.csv", "final-state.csv"] {
         let read = |d: &std::path::Path| std::fs::read(d.join(name)).expect(name);
         assert!(read(&seen) == read(&split), "{name} differs");
     }
+}
+
+/// Every rank takes the `CHLMPS_*` variables from rank 0's environment: with
+/// `CHLMPS_FINAL_STATE` in rank 0's only, the run writes the same final-state.csv as with it
+/// in both (when each rank read its own, rank 0 went into the gather alone and the job hung),
+/// and `CHLMPS_FAIL_AT=1:2` in rank 1's only fails nothing (rank 1 would fail step 2 if it
+/// took its own).
+#[test]
+fn the_chlmps_variables_are_rank_0s() {
+    let dir = scratch_dir("variables-of-rank-0");
+    let (both, first) = (dir.join("both"), dir.join("first"));
+    let (both_out, first_out) = (both.display().to_string(), first.display().to_string());
+    fn args(out: &str) -> [&str; 7] {
+        let case = "cases/hydrostatic.toml";
+        ["run", case, "--quiet", "--max-steps", "5", "--out", out]
+    }
+    let final_state = [("CHLMPS_FINAL_STATE", "1")];
+    let finished = mpirun_with_env(2, &final_state, &args(&both_out), LIMIT);
+    assert_eq!(finished.code, Some(0), "{}", finished.describe());
+    let root = common::repo_root();
+    let ranks = [
+        RankSetting {
+            dir: &root,
+            env: &final_state,
+        },
+        RankSetting {
+            dir: &root,
+            env: &[("CHLMPS_FAIL_AT", "1:2")],
+        },
+    ];
+    let finished = mpirun_ranks_apart(&ranks, &args(&first_out), LIMIT);
+    assert_eq!(finished.code, Some(0), "{}", finished.describe());
+    assert_eq!(common::read_summary(&first)["steps"], 5);
+    let read = |d: &std::path::Path| std::fs::read(d.join("final-state.csv")).expect("final state");
+    assert!(read(&both) == read(&first), "final-state.csv differs");
 }

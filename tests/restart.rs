@@ -15,7 +15,8 @@
 mod common;
 
 use common::{
-    mpirun_in_directories, mpirun_with_env, read_summary, scratch_dir, write_case, Finished,
+    mpirun_ranks_apart, mpirun_with_env, read_summary, scratch_dir, write_case, Finished,
+    RankSetting,
 };
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader};
@@ -191,9 +192,18 @@ fn a_restart_needs_the_checkpoint_on_rank_0_only() {
     let blind = full.with_file_name("no-checkpoint-here");
     std::fs::create_dir_all(&blind).expect("create directory");
     let resumed = full.with_file_name("resumed").display().to_string();
-    let finished = mpirun_in_directories(
-        &[&half, &blind],
-        &[("CHLMPS_FINAL_STATE", "1")],
+    let env = [("CHLMPS_FINAL_STATE", "1")];
+    let finished = mpirun_ranks_apart(
+        &[
+            RankSetting {
+                dir: &half,
+                env: &env,
+            },
+            RankSetting {
+                dir: &blind,
+                env: &env,
+            },
+        ],
         &[
             "run",
             &full_case,

@@ -15,8 +15,8 @@
 //! tank or dam break, the plate, inflow, jet column and the two sheets along the plate of a
 //! developed jet (18 240 + 25 600 at 2.5 mm for `jet.toml`; 21 440 in the bench's state at
 //! t = 0.45 s, before the sheets reach the plate's ends), the drop's disk, the diffusion
-//! square's nodes. `CHLMPS_SKIP_MEMORY_CHECK=1` skips the guard (under `mpirun`, pass it to
-//! every host with `-x CHLMPS_SKIP_MEMORY_CHECK`).
+//! square's nodes. `CHLMPS_SKIP_MEMORY_CHECK=1` skips the guard (under `mpirun`, as rank 0
+//! sees it).
 
 use super::Failure;
 use crate::case::{Case, Geometry, TankGeometry};
@@ -88,7 +88,16 @@ pub enum Asker {
 /// Bad input if the case at `path` would need more memory than this host has available
 /// (module docs), unless `CHLMPS_SKIP_MEMORY_CHECK` is set to anything but `0`.
 pub fn check(case: &Case, path: &Path, asker: Asker) -> Result<(), Failure> {
-    let skip = std::env::var(SKIP).is_ok_and(|value| !value.is_empty() && value != "0");
+    check_unless(case, path, asker, skips(std::env::var(SKIP).ok()))
+}
+
+/// Whether `CHLMPS_SKIP_MEMORY_CHECK`'s value (`None`: unset) skips the guard.
+fn skips(value: Option<String>) -> bool {
+    value.is_some_and(|value| !value.is_empty() && value != "0")
+}
+
+/// [`check`], skipped if `skip`.
+fn check_unless(case: &Case, path: &Path, asker: Asker, skip: bool) -> Result<(), Failure> {
     match available_memory() {
         Some(available) if !skip => verdict(case, path, asker, available),
         _ => Ok(()),
@@ -96,8 +105,8 @@ pub fn check(case: &Case, path: &Path, asker: Asker) -> Result<(), Failure> {
 }
 
 /// [`check`] on every rank of `world`, each for its own host (the ranks of a host counted by
-/// `MPI_Comm_split_type`, and rank 0 alone holding the whole initial state): all stop
-/// together if any refuses. Rank 0 reports the failure, and where
+/// `MPI_Comm_split_type`, and rank 0 alone holding the whole initial state), skipped as
+/// `CHLMPS_SKIP_MEMORY_CHECK` in rank 0's environment says: all stop together if any refuses. Rank 0 reports the failure, and where
 /// rank 0's host has room the refusing ranks say why. Collective.
 pub fn check_every_host(
     world: &SimpleCommunicator,
@@ -118,7 +127,8 @@ pub fn check_every_host(
         ranks: world.size() as usize,
         holders: usize::from(first_rank_on_host == 0),
     };
-    let memory = check(case, path, asker);
+    let skip = skips(crate::first_rank::var(world, SKIP));
+    let memory = check_unless(case, path, asker, skip);
     let max_over_ranks = |flag: bool| {
         let mut max = 0;
         world.all_reduce_into(&i32::from(flag), &mut max, SystemOperation::max());

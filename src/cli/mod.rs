@@ -13,7 +13,6 @@
 //! rank waits forever for a peer that has stopped.
 
 mod check;
-mod first_rank;
 mod memory_check;
 mod operators;
 mod output_dir;

@@ -1,9 +1,10 @@
 //! `chlmps run --restart FILE`: reading the checkpoint, on rank 0 alone, and the checks of
 //! a restart that are made before anything is written.
 
-use super::{first_rank, Failure, RunArgs};
+use super::{Failure, RunArgs};
 use crate::case::Case;
 use crate::checkpoint::{self, CaseIdentity, Checkpoint};
+use crate::first_rank;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
 use std::path::Path;

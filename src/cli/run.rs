@@ -1,7 +1,6 @@
 //! `chlmps run`: MPI start-up, the case, PETSc start-up with the options in their order of
 //! precedence, the scenario, and `summary.json`.
 
-use super::first_rank;
 use super::memory_check;
 use super::petsc_args::OptionSources;
 use super::provenance::{self, RunStart};
@@ -9,6 +8,7 @@ use super::restart;
 use super::{output_dir, Failure, RunArgs};
 use crate::case::{Case, Geometry};
 use crate::checkpoint::{self, signals::StopRequest, CaseIdentity};
+use crate::first_rank;
 use crate::output::progress::Progress;
 use crate::output::stderr_line;
 use crate::petsc::{Error as PetscError, Petsc, Solver, UnusedOptionsWarning};
@@ -35,6 +35,9 @@ pub fn run_command(args: &RunArgs, petsc_cli_options: &[String]) -> i32 {
     };
     let world = universe.world();
     let rank = world.rank();
+    if world.size() > 1 {
+        abort_the_job_on_panic();
+    }
     let result = run(&world, args, petsc_cli_options);
     match result {
         Ok(()) => 0,
@@ -54,6 +57,20 @@ pub fn run_command(args: &RunArgs, petsc_cli_options: &[String]) -> i32 {
             failure.exit_code()
         }
     }
+}
+
+/// The exit code of a rank that panicked (Rust's own for a panic).
+const PANIC_EXIT_CODE: i32 = 101;
+
+/// A panic (a bug) on one rank of several would leave the others waiting for it in their next
+/// collective call, for ever: unwinding drops the MPI universe, whose `MPI_Finalize` waits
+/// there too. After the usual message, the panicking rank aborts the MPI job, exit 101.
+fn abort_the_job_on_panic() {
+    let report = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        report(info);
+        mpi::topology::SimpleCommunicator::world().abort(PANIC_EXIT_CODE);
+    }));
 }
 
 /// The PETSc argv: the program name, then the case file's options, then the command line's,

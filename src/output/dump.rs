@@ -2,6 +2,8 @@
 //! state that failed can be looked at, and the same format for the final state of a run.
 
 use crate::particles::Particles;
+use mpi::topology::SimpleCommunicator;
+use mpi::traits::Communicator;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -41,11 +43,12 @@ pub fn write_particles_csv(path: &Path, particles: &Particles) -> std::io::Resul
     file.flush()
 }
 
-/// Diagnostics: `CHLMPS_DUMP_INTERVAL=SECONDS` (wall time, > 0) dumps every rank's particles
-/// that often during a flow run. A value that is not such a number is warned about (by rank
-/// 0, when `warn`) and ignored.
-pub fn interval_from_env(warn: bool) -> Option<f64> {
-    let text = std::env::var("CHLMPS_DUMP_INTERVAL").ok()?;
+/// Diagnostics: `CHLMPS_DUMP_INTERVAL=SECONDS` (wall time, > 0; rank 0's environment,
+/// [`crate::first_rank::var`]) dumps every rank's particles that often during a flow run. A
+/// value that is not such a number is warned about (by rank 0) and ignored. Collective.
+pub fn interval_from_env(comm: &SimpleCommunicator) -> Option<f64> {
+    let warn = comm.rank() == 0;
+    let text = crate::first_rank::var(comm, "CHLMPS_DUMP_INTERVAL")?;
     let interval = text
         .trim()
         .parse::<f64>()

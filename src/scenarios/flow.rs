@@ -26,14 +26,15 @@ use super::elliptical_drop::{DropFigures, DropRecorder};
 use super::flow_meter::{peak_memory, PeakMemory, RunLimits, StepMeter, StepTiming};
 use super::flow_probes::{probe_statistics, write_probe_csv, ProbeSeries, ProbeStatistics};
 use super::step_failure::{
-    escaped, failure_at_step_end, injected_failure_step, with_probes_until_failure, Recorded,
-    StepEnd, DT_COLLAPSE_FRACTION,
+    escaped, failure_at_step_end, injected_failure, with_probes_until_failure, InjectedFailure,
+    Recorded, StepEnd, DT_COLLAPSE_FRACTION,
 };
 use crate::boundary::{OpenBoundaries, ParticleLedger};
 use crate::case::{Case, ProbeSampling};
 use crate::checkpoint::signals::StopRequest;
 use crate::checkpoint::{self, CaseIdentity, Checkpoint, FlowState};
 use crate::domain::{AxisRule, Domain, DomainReport, MpiDomain, SavedLayout, Start};
+use crate::first_rank;
 use crate::fluid::{FluidModel, ProjectionStep, StepFailure};
 use crate::geometry::build_on_first_rank;
 use crate::output::dump::{write_dump, write_particles_csv};
@@ -169,7 +170,8 @@ fn reaches_the_end(t: f64, end: f64) -> bool {
     t >= end * (1.0 - 1e-12)
 }
 
-/// Set (to anything): every particle starts on rank 0, for the balancing test.
+/// Set (to anything, in rank 0's environment: [`first_rank::var`], as the other variables
+/// below): every particle starts on rank 0, for the balancing test.
 pub const START_ON_RANK_ZERO: &str = "CHLMPS_START_ON_RANK_ZERO";
 /// Set (to anything): rank 0 writes every particle at the end to `final-state.csv`, sorted
 /// by global id (the 1-vs-N-ranks comparison reads it).
@@ -207,7 +209,7 @@ pub fn run(
     };
     // Rank 0 built the particles, or read them from the checkpoint, and sends each rank its
     // share. The imbalanced start is a hook for the balancing test.
-    let start = if std::env::var_os(START_ON_RANK_ZERO).is_some() {
+    let start = if first_rank::var(comm, START_ON_RANK_ZERO).is_some() {
         Start::AllOnFirstRank
     } else {
         Start::Balanced
@@ -291,8 +293,8 @@ pub fn run(
         restored.map_err(FlowFailure::Input)?;
     }
     let mut meter = StepMeter::new(controls.limits.timed_steps);
-    let dump_interval = crate::output::dump::interval_from_env(comm.rank() == 0);
-    let injected_failure_step = injected_failure_step(comm.rank())?;
+    let dump_interval = crate::output::dump::interval_from_env(comm);
+    let injected_failure = injected_failure(comm)?;
     let output = &case.output;
     let checkpointing = output.checkpoint_steps > 0 || output.checkpoint_minutes > 0.0;
     let mut last_checkpoint: Option<(String, usize)> = None;
@@ -327,11 +329,15 @@ pub fn run(
                 "the time step (eq. 28) fell to {courant_dt:.3e} s, below {DT_COLLAPSE_FRACTION:e} \
                  dt_max: the largest particle speed is {max_speed:.3e} m/s"
             ))
-        } else if injected_failure_step == Some(step) {
-            Err(format!(
+        } else if let Some((_, kind)) = injected_failure.filter(|&(at, _)| at == step) {
+            let injected = format!(
                 "a failure injected on rank {} (CHLMPS_FAIL_AT)",
                 comm.rank()
-            ))
+            );
+            match kind {
+                InjectedFailure::Reported => Err(injected),
+                InjectedFailure::Panic => panic!("{injected}"),
+            }
         } else {
             Ok(projection.step(comm, &mut particles, &mut domain, t, dt, phases))
         };
@@ -537,7 +543,7 @@ pub fn run(
         last_checkpoint = Some((path, state.step));
     }
     let (t, step) = (state.t, state.step);
-    if std::env::var_os(FINAL_STATE).is_some() {
+    if first_rank::var(comm, FINAL_STATE).is_some() {
         if let Some(all) = domain.gather_owned(&particles) {
             write_particles_csv(&out_dir.join("final-state.csv"), &all)
                 .map_err(|e| FlowFailure::Io(format!("cannot write final-state.csv: {e}")))?;

@@ -13,29 +13,45 @@ use super::flow_probes::{write_probe_csv, ProbeSeries};
 use crate::boundary::OpenBoundaries;
 use crate::case::Case;
 use crate::domain::Domain;
+use crate::first_rank;
 use crate::output::dump::write_dump;
 use crate::particles::{ParticleKind, Particles};
+use mpi::topology::SimpleCommunicator;
+use mpi::traits::Communicator;
 use std::path::Path;
 use std::time::Duration;
 
-/// `CHLMPS_FAIL_AT=<rank>:<step>` (testing): the step that fails on this rank alone, before
-/// it starts, while the other ranks go on into its exchanges: the failure that
-/// [`Domain::any_failure`] must not leave them waiting on (tests/bad_input.rs). `None` when
-/// unset or for another rank; an error when set but not two whole numbers.
-pub fn injected_failure_step(rank: i32) -> Result<Option<usize>, FlowFailure> {
-    let Ok(value) = std::env::var("CHLMPS_FAIL_AT") else {
+/// What `CHLMPS_FAIL_AT` injects: a failure the step reports, or a panic (a bug's way out).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InjectedFailure {
+    Reported,
+    Panic,
+}
+
+/// `CHLMPS_FAIL_AT=<rank>:<step>[:panic]` (testing; rank 0's environment,
+/// [`first_rank::var`]): the step that fails on that rank alone, before it starts, while the
+/// other ranks go on into its exchanges: the failure that [`Domain::any_failure`] must not
+/// leave them waiting on, or with `:panic` a panic, which must end the job too
+/// (`cli::run_command`'s hook; tests/bad_input.rs). `None` when unset or for another rank; an
+/// error (every rank's) when set but not in that form. Collective.
+pub fn injected_failure(
+    comm: &SimpleCommunicator,
+) -> Result<Option<(usize, InjectedFailure)>, FlowFailure> {
+    let Some(value) = first_rank::var(comm, "CHLMPS_FAIL_AT") else {
         return Ok(None);
     };
-    let parsed = value.split_once(':').and_then(|(rank, step)| {
-        Some((
-            rank.trim().parse::<i32>().ok()?,
-            step.trim().parse::<usize>().ok()?,
-        ))
-    });
+    let fields: Vec<&str> = value.split(':').map(str::trim).collect();
+    let parsed = match fields[..] {
+        [rank, step] => Some((rank, step, InjectedFailure::Reported)),
+        [rank, step, "panic"] => Some((rank, step, InjectedFailure::Panic)),
+        _ => None,
+    }
+    .and_then(|(rank, step, kind)| Some((rank.parse::<i32>().ok()?, step.parse().ok()?, kind)));
     match parsed {
-        Some((failing_rank, step)) => Ok((failing_rank == rank).then_some(step)),
+        Some((rank, step, kind)) => Ok((rank == comm.rank()).then_some((step, kind))),
         None => Err(FlowFailure::Input(format!(
-            "CHLMPS_FAIL_AT: expected <rank>:<step> (two whole numbers), got {value:?}"
+            "CHLMPS_FAIL_AT: expected <rank>:<step> or <rank>:<step>:panic (rank and step \
+             whole numbers), got {value:?}"
         ))),
     }
 }

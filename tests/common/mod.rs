@@ -246,16 +246,18 @@ pub fn mpirun_command(ranks: usize, env: &[(&str, &str)]) -> Command {
     command
 }
 
-/// `mpirun` with one rank in each of `dirs`, as its working directory (Open MPI's MPMD form,
-/// `-n 1 --wdir DIR chlmps ARGS : -n 1 --wdir DIR2 chlmps ARGS ...`), each given `args`
-/// and the environment `env`: ranks that see different files, as on hosts without a shared
-/// file system.
-pub fn mpirun_in_directories(
-    dirs: &[&Path],
-    env: &[(&str, &str)],
-    args: &[&str],
-    limit: Duration,
-) -> Finished {
+/// One rank of [`mpirun_ranks_apart`]: its working directory and its own environment.
+pub struct RankSetting<'a> {
+    pub dir: &'a Path,
+    pub env: &'a [(&'a str, &'a str)],
+}
+
+/// `mpirun` with rank k in `ranks[k].dir` as its working directory and `ranks[k].env` in its
+/// environment only (Open MPI's MPMD form, `-n 1 --wdir DIR -x NAME=VALUE chlmps ARGS : ...`),
+/// each given `args`: ranks that see different files and variables, as on hosts without a
+/// shared file system, where `mpirun` passes the launching shell's environment to its own
+/// host's ranks only.
+pub fn mpirun_ranks_apart(ranks: &[RankSetting], args: &[&str], limit: Duration) -> Finished {
     let _guard = one_mpi_job_at_a_time();
     let mut command = Command::new("setsid");
     command
@@ -263,21 +265,18 @@ pub fn mpirun_in_directories(
         .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
         .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
         .args(["--bind-to", "none"]);
-    if dirs.len() > 2 {
+    if ranks.len() > 2 {
         command.arg("--oversubscribe");
     }
-    for (name, value) in env {
-        command.env(name, value).args(["-x", name]);
-    }
-    for (k, dir) in dirs.iter().enumerate() {
+    for (k, rank) in ranks.iter().enumerate() {
         if k > 0 {
             command.arg(":");
         }
-        command
-            .args(["-n", "1", "--wdir"])
-            .arg(dir)
-            .arg(chlmps_binary())
-            .args(args);
+        command.args(["-n", "1", "--wdir"]).arg(rank.dir);
+        for (name, value) in rank.env {
+            command.args(["-x", &format!("{name}={value}")]);
+        }
+        command.arg(chlmps_binary()).args(args);
     }
     command.current_dir(repo_root());
     run_in_session(command, limit, true)

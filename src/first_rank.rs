@@ -1,9 +1,13 @@
-//! Input files that rank 0 alone reads, sending what it found to the other ranks: the case
-//! file (`chlmps run`) and a restart's checkpoint (src/cli/restart.rs). So only rank 0's
-//! host needs to see them, and every rank meets a refusal at the same point, with rank 0's
-//! message: before, each rank read the files itself, and a rank that could not see one
+//! Input that rank 0 alone reads, sending what it found to the other ranks: the case file
+//! (`chlmps run`), a restart's checkpoint (src/cli/restart.rs) and the `CHLMPS_*`
+//! environment variables that steer a run ([`var`]). So only rank 0's host needs to see the
+//! files, and every rank meets a refusal at the same point, with rank 0's message, and takes
+//! the same path. Before, each rank read them itself, and a rank that could not see a file
 //! (a host without the shared file system, another working directory) stopped while the
-//! others waited for it in their next collective call, for ever.
+//! others waited for it in their next collective call, for ever; a variable that reached
+//! some ranks only (`mpirun` passes the launching shell's environment to the ranks on its
+//! own host, and to other hosts only what `-x` names) sent the ranks into different
+//! collective calls, where they also waited for ever.
 
 use crate::domain::exchange::broadcast_vec;
 use mpi::topology::SimpleCommunicator;
@@ -47,4 +51,15 @@ pub fn share_text(
 ) -> Result<String, String> {
     share(world, read.map(|result| result.map(String::into_bytes)))
         .map(|bytes| String::from_utf8(bytes).expect("rank 0 read it as UTF-8 text"))
+}
+
+/// The environment variable `name` as rank 0 sees it, on every rank (`None` where unset;
+/// a value that is not Unicode is read lossily). Collective.
+pub fn var(world: &SimpleCommunicator, name: &str) -> Option<String> {
+    let read = (world.rank() == 0).then(|| {
+        std::env::var_os(name)
+            .map(|value| value.to_string_lossy().into_owned())
+            .ok_or_else(String::new)
+    });
+    share_text(world, read).ok()
 }
