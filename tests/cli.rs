@@ -5,6 +5,7 @@
 mod common;
 
 use common::{chlmps, mpirun, mpirun_ranks_apart, mpirun_with_env, scratch_dir, RankSetting};
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 const LIMIT: Duration = Duration::from_secs(60);
@@ -336,6 +337,31 @@ fn a_run_under_nohup_ignores_a_hang_up() {
     assert_eq!(summary["steps"], 1500);
 }
 
+/// Runs `cases/hydrostatic.toml` for 5 steps on 2 ranks with `CHLMPS_FINAL_STATE` twice,
+/// into `dir/both` as usual (both ranks in the repository, with the variable) and into
+/// `dir/apart` with the ranks set `apart`; both must succeed. Returns the two directories.
+fn both_and_apart(dir: &Path, apart: [RankSetting; 2]) -> (PathBuf, PathBuf) {
+    let (both, split) = (dir.join("both"), dir.join("apart"));
+    let (both_out, split_out) = (both.display().to_string(), split.display().to_string());
+    fn args(out: &str) -> [&str; 7] {
+        let case = "cases/hydrostatic.toml";
+        ["run", case, "--quiet", "--max-steps", "5", "--out", out]
+    }
+    let finished = mpirun_with_env(2, &FINAL_STATE, &args(&both_out), LIMIT);
+    assert_eq!(finished.code, Some(0), "{}", finished.describe());
+    let finished = mpirun_ranks_apart(&apart, &args(&split_out), LIMIT);
+    assert_eq!(finished.code, Some(0), "{}", finished.describe());
+    (both, split)
+}
+
+const FINAL_STATE: [(&str, &str); 1] = [("CHLMPS_FINAL_STATE", "1")];
+
+/// Whether `name` holds the same bytes in `a` and in `b`.
+fn same_file(a: &Path, b: &Path, name: &str) -> bool {
+    let read = |dir: &Path| std::fs::read(dir.join(name)).expect(name);
+    read(a) == read(b)
+}
+
 /// Rank 0 alone reads the case file and sends its text to the other ranks: a 2-rank run whose
 /// rank 1 starts in a directory without the (relative) case file runs, and gives the same
 /// bytes as a run in which both ranks see it. (When every rank read the file, rank 1 stopped
@@ -345,31 +371,22 @@ fn a_run_needs_its_case_file_on_rank_0_only() {
     let dir = scratch_dir("case-on-rank-0");
     let blind = dir.join("no-case-here");
     std::fs::create_dir_all(&blind).expect("create directory");
-    let (seen, split) = (dir.join("both-see-it"), dir.join("rank-0-sees-it"));
-    let (seen_out, split_out) = (seen.display().to_string(), split.display().to_string());
-    fn args(out: &str) -> [&str; 7] {
-        let case = "cases/hydrostatic.toml";
-        ["run", case, "--quiet", "--max-steps", "5", "--out", out]
-    }
-    let env = [("CHLMPS_FINAL_STATE", "1")];
-    let finished = mpirun_with_env(2, &env, &args(&seen_out), LIMIT);
-    assert_eq!(finished.code, Some(0), "{}", finished.describe());
     let root = common::repo_root();
-    let ranks = [
-        RankSetting {
-            dir: &root,
-            env: &env,
-        },
-        RankSetting {
-            dir: &blind,
-            env: &env,
-        },
-    ];
-    let finished = mpirun_ranks_apart(&ranks, &args(&split_out), LIMIT);
-    assert_eq!(finished.code, Some(0), "{}", finished.describe());
+    let (both, apart) = both_and_apart(
+        &dir,
+        [
+            RankSetting {
+                dir: &root,
+                env: &FINAL_STATE,
+            },
+            RankSetting {
+                dir: &blind,
+                env: &FINAL_STATE,
+            },
+        ],
+    );
     for name in ["probes.csv", "final-state.csv"] {
-        let read = |d: &std::path::Path| std::fs::read(d.join(name)).expect(name);
-        assert!(read(&seen) == read(&split), "{name} differs");
+        assert!(same_file(&both, &apart, name), "{name} differs");
     }
 }
 
@@ -381,29 +398,20 @@ fn a_run_needs_its_case_file_on_rank_0_only() {
 #[test]
 fn the_chlmps_variables_are_rank_0s() {
     let dir = scratch_dir("variables-of-rank-0");
-    let (both, first) = (dir.join("both"), dir.join("first"));
-    let (both_out, first_out) = (both.display().to_string(), first.display().to_string());
-    fn args(out: &str) -> [&str; 7] {
-        let case = "cases/hydrostatic.toml";
-        ["run", case, "--quiet", "--max-steps", "5", "--out", out]
-    }
-    let final_state = [("CHLMPS_FINAL_STATE", "1")];
-    let finished = mpirun_with_env(2, &final_state, &args(&both_out), LIMIT);
-    assert_eq!(finished.code, Some(0), "{}", finished.describe());
     let root = common::repo_root();
-    let ranks = [
-        RankSetting {
-            dir: &root,
-            env: &final_state,
-        },
-        RankSetting {
-            dir: &root,
-            env: &[("CHLMPS_FAIL_AT", "1:2")],
-        },
-    ];
-    let finished = mpirun_ranks_apart(&ranks, &args(&first_out), LIMIT);
-    assert_eq!(finished.code, Some(0), "{}", finished.describe());
-    assert_eq!(common::read_summary(&first)["steps"], 5);
-    let read = |d: &std::path::Path| std::fs::read(d.join("final-state.csv")).expect("final state");
-    assert!(read(&both) == read(&first), "final-state.csv differs");
+    let (both, apart) = both_and_apart(
+        &dir,
+        [
+            RankSetting {
+                dir: &root,
+                env: &FINAL_STATE,
+            },
+            RankSetting {
+                dir: &root,
+                env: &[("CHLMPS_FAIL_AT", "1:2")],
+            },
+        ],
+    );
+    assert_eq!(common::read_summary(&apart)["steps"], 5);
+    assert!(same_file(&both, &apart, "final-state.csv"));
 }
