@@ -3,13 +3,16 @@
 //!
 //! Exit codes: 0 success; 2 bad input (command line, case file, a `--restart` checkpoint
 //! that does not fit, or PETSc options that the pressure solver's `KSPSetFromOptions`
-//! rejects), reported once by rank 0, every rank exiting cleanly since every rank reads the
-//! same input (a checkpoint is read by rank 0, which tells the others what it found); 1 an I/O failure; 3 any other PETSc error; 4 a diverged or blown-up run;
+//! rejects), reported once by rank 0, every rank exiting cleanly since every rank meets the
+//! same input (rank 0 reads the case file and a checkpoint and sends the others what it
+//! found: src/first_rank.rs); 1 an I/O failure; 3 any other PETSc error; 4 a diverged or
+//! blown-up run;
 //! 5 a flow run stopped by SIGINT, SIGTERM, SIGHUP, SIGUSR1 or SIGUSR2 after writing its
 //! checkpoint and a summary with
 //! status `interrupted` (every rank stops at the same step). A diverged KSP solve is also collective (the
 //! converged reason comes from global norms, the same on every rank): reported once, clean
-//! exit. Any other runtime failure on more than one rank ends with `MPI_Abort`, so that no
+//! exit. 101: a panic (a bug), which on more than one rank aborts the MPI job
+//! (src/cli/run.rs). Any other runtime failure on more than one rank ends with `MPI_Abort`, so that no
 //! rank waits forever for a peer that has stopped.
 
 mod check;

@@ -70,7 +70,9 @@ fn read_on_first_rank(
     case: &CaseIdentity,
 ) -> Result<Checkpoint, Failure> {
     let mut read = (world.rank() == 0).then(|| checkpoint::read(path, case));
+    // (on 1 rank nothing is sent)
     let sent = read.as_mut().map(|result| match result {
+        Ok(_) if world.size() == 1 => Ok(Vec::new()),
         Ok(checkpoint) => Ok(checkpoint.to_bytes_without_particles()),
         Err(refusal) => Err(refusal.clone()),
     });

@@ -135,8 +135,8 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
         .out
         .clone()
         .unwrap_or_else(|| default_output_dir(&args.case));
-    let restart = restart::read_restart(world, &case, args)?;
     memory_check::check_every_host(world, &case, &args.case)?;
+    let restart = restart::read_restart(world, &case, args)?;
     let petsc = Petsc::initialize(&petsc_argv(petsc_cli, &case.petsc.options))?;
     let sources = OptionSources::new(
         petsc_cli,

@@ -43,7 +43,7 @@ pub fn write_particles_csv(path: &Path, particles: &Particles) -> std::io::Resul
     file.flush()
 }
 
-/// Diagnostics: `CHLMPS_DUMP_INTERVAL=SECONDS` (wall time, > 0; rank 0's environment,
+/// Diagnostics: `CHLMPS_DUMP_INTERVAL=SECONDS` (simulated time, > 0; rank 0's environment,
 /// [`crate::first_rank::var`]) dumps every rank's particles that often during a flow run. A
 /// value that is not such a number is warned about (by rank 0) and ignored. Collective.
 pub fn interval_from_env(comm: &SimpleCommunicator) -> Option<f64> {

@@ -112,7 +112,8 @@ pub struct FlowResult {
 /// step limit.
 pub struct RunControls {
     pub case_identity: CaseIdentity,
-    /// A checkpoint read (and checked against the case) on every rank.
+    /// A checkpoint read and checked against the case by rank 0, whole there and without its
+    /// particles on the other ranks (src/cli/restart.rs).
     pub restart: Option<(String, Checkpoint)>,
     pub stop: StopRequest,
     /// `--max-steps` and `--timed-steps` ([`super::flow_meter`]).
