@@ -6,7 +6,7 @@ use crate::case::{Case, Geometry, Probe, ProbeSampling};
 use crate::domain::{AxisRule, Bisection};
 use crate::fluid::FluidModel;
 use crate::geometry::InitialParticles;
-use crate::particles::{ParticleKind, Vector};
+use crate::particles::{ParticleKind, Particles, Vector};
 use crate::scenarios::diffusion;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -107,10 +107,17 @@ fn with_sampled_particles(
     lines
 }
 
-/// The lines of `--ranks`: how `points` (t = 0) split over `ranks` ranks with `rule`, the
+/// The lines of `--ranks`: how `particles` (t = 0) split over `ranks` ranks with `rule`, the
 /// halo copies counted within `width`.
-fn decomposition_lines(points: &[Vector], ranks: usize, rule: AxisRule, width: f64) -> Vec<String> {
-    let tree = Bisection::balanced(points, &vec![1; points.len()], ranks, rule, width);
+fn decomposition_lines(
+    particles: &Particles,
+    ranks: usize,
+    rule: AxisRule,
+    width: f64,
+) -> Vec<String> {
+    let (points, velocities) = (&particles.position, &particles.velocity);
+    let weights = vec![1; points.len()];
+    let tree = Bisection::balanced_in_flow(points, velocities, &weights, ranks, rule, width);
     let (owned, halo) = tree.census(points, width);
     let cuts: Vec<String> = tree
         .report()
@@ -190,7 +197,7 @@ pub fn check(path: &Path, ranks: Option<(usize, AxisRule)>) -> Result<(), Failur
             );
             if let Some((n, rule)) = ranks {
                 let width = diffusion::halo_width(&case, lattice.spacing);
-                for line in decomposition_lines(&lattice.particles.position, n, rule, width) {
+                for line in decomposition_lines(&lattice.particles, n, rule, width) {
                     crate::say!("  {line}");
                 }
             }
@@ -206,8 +213,7 @@ pub fn check(path: &Path, ranks: Option<(usize, AxisRule)>) -> Result<(), Failur
             }
             if let Some((n, rule)) = ranks {
                 let width = FluidModel::from_case(&case).halo_width();
-                let points = &initial.particles.position;
-                for line in decomposition_lines(points, n, rule, width) {
+                for line in decomposition_lines(&initial.particles, n, rule, width) {
                     crate::say!("  {line}");
                 }
             }

@@ -23,7 +23,15 @@
 //!   look wide; and another of those axes is taken instead when its cut has less than half
 //!   as many particles within the halo width ([`CROSSING_PREFERENCE`]: the particles the cut
 //!   puts in a halo), so that a jet's thin plate, which a piece holding the plate and the
-//!   inflow far above it would cut lengthwise, is cut across;
+//!   inflow far above it would cut lengthwise, is cut across. Where the particles move
+//!   (their velocities given, [`Bisection::balanced_in_flow`]), the flow comes first: an
+//!   axis whose cut has less than half the normal flux of the one those rules pick (the sum
+//!   of |u . n| over the particles within the halo width, [`FLOW_PREFERENCE`]) is taken
+//!   instead, so that particles do not migrate across a cut at every step (each migration
+//!   makes both ranks search their neighbour candidates again). A developed jet on 2 ranks
+//!   is then cut along the jet (x), not across its column (y), which was measured 10-15 %
+//!   slower per step for its smaller halo (README "The decomposition over ranks"); at rest
+//!   (every case at t = 0 but the jets) nothing changes;
 //! - [`AxisRule::Slabs`] (`--decomposition slabs`): always x, `P` slabs along x by recursive
 //!   medians (on 2 ranks the cut of the slabs before bisection; on more, cuts within a
 //!   lattice column of the global quantiles they used).
@@ -58,6 +66,9 @@ pub const CROSSING_PREFERENCE: f64 = 0.5;
 /// than the best axis's cut does plus this fraction of the node's weight (a lattice column of
 /// the part may make a cut miss by up to half the column).
 pub const BALANCE_SLACK: f64 = 0.05;
+/// Another axis than the one picked by extent and crossing is taken when its cut has less
+/// than this fraction of the picked one's normal flux (module docs).
+pub const FLOW_PREFERENCE: f64 = 0.5;
 
 impl AxisRule {
     /// The name `summary.json` gives the decomposition.
@@ -116,12 +127,31 @@ impl Bisection {
         rule: AxisRule,
         band: f64,
     ) -> Bisection {
+        Bisection::balanced_in_flow(points, &[], weights, ranks, rule, band)
+    }
+
+    /// [`Bisection::balanced`] for points moving at `velocities` (one per point), whose
+    /// normal flux across a cut weighs in the choice of its axis (module docs); empty
+    /// `velocities`: at rest.
+    pub fn balanced_in_flow(
+        points: &[Vector],
+        velocities: &[Vector],
+        weights: &[u64],
+        ranks: usize,
+        rule: AxisRule,
+        band: f64,
+    ) -> Bisection {
+        assert!(
+            velocities.is_empty() || velocities.len() == points.len(),
+            "one velocity per point"
+        );
         let mut splits = Vec::with_capacity(ranks.saturating_sub(1));
         let members: Vec<usize> = (0..points.len())
             .filter(|&i| points[i].iter().all(|c| c.is_finite()))
             .collect();
         let node = Node {
             points,
+            velocities,
             weights,
             rule,
             band,
@@ -303,6 +333,8 @@ impl Bisection {
 /// What every node of the tree cuts from: the sample and the rule.
 struct Node<'a> {
     points: &'a [Vector],
+    /// Empty (at rest) or one per point.
+    velocities: &'a [Vector],
     weights: &'a [u64],
     rule: AxisRule,
     band: f64,
@@ -328,13 +360,16 @@ impl Node<'_> {
                 let values: Vec<f64> = members.iter().map(|&i| self.points[i][axis]).collect();
                 let groups = TieGroups::of(&values, &weights);
                 let at = groups.split(target);
-                let (mut upper, mut crossed) = (0u64, 0u64);
-                for (&v, &w) in values.iter().zip(&weights) {
+                let (mut upper, mut crossed, mut flux) = (0u64, 0u64, 0.0);
+                for ((&v, &w), &i) in values.iter().zip(&weights).zip(&members) {
                     if v >= at {
                         upper += w;
                     }
                     if (v - at).abs() <= self.band {
                         crossed += w;
+                        if let Some(u) = self.velocities.get(i) {
+                            flux += w as f64 * u[axis].abs();
+                        }
                     }
                 }
                 AxisCut {
@@ -342,6 +377,7 @@ impl Node<'_> {
                     extent: groups.trimmed_extent(EXTENT_TRIM),
                     off_target: ((total - upper) as f64 - target).abs(),
                     crossed,
+                    flux,
                 }
             })
             .collect();
@@ -366,11 +402,14 @@ struct AxisCut {
     off_target: f64,
     /// The weight within the halo width of the cut.
     crossed: u64,
+    /// The weighted sum of |u . n| within the halo width of the cut (0 at rest).
+    flux: f64,
 }
 
 /// Of the cuts that balance within `slack` of the best one's `off_target`, the one across the
 /// longest extent (the first on a tie), or the one that crosses the fewest particles if that
-/// is fewer than [`CROSSING_PREFERENCE`] of the longest's (module docs).
+/// is fewer than [`CROSSING_PREFERENCE`] of the longest's; but the one of the least normal
+/// flux if that is below [`FLOW_PREFERENCE`] of the pick's (module docs).
 fn choose(cuts: &[AxisCut], slack: f64) -> Split {
     let best_balance = cuts
         .iter()
@@ -385,12 +424,18 @@ fn choose(cuts: &[AxisCut], slack: f64) -> Split {
         .copied()
         .reduce(|best, cut| if cut.extent > best.extent { cut } else { best })
         .expect("the best balanced cut is eligible");
-    eligible
+    let pick = eligible
         .iter()
         .copied()
         .filter(|cut| (cut.crossed as f64) < CROSSING_PREFERENCE * longest.crossed as f64)
         .min_by_key(|cut| cut.crossed)
-        .unwrap_or(longest)
+        .unwrap_or(longest);
+    eligible
+        .iter()
+        .copied()
+        .filter(|cut| cut.flux < FLOW_PREFERENCE * pick.flux)
+        .min_by(|a, b| a.flux.total_cmp(&b.flux))
+        .unwrap_or(pick)
         .split
 }
 

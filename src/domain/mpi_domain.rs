@@ -183,28 +183,45 @@ impl MpiDomain {
     }
 
     /// Rebuilds the tree from the global weighted quantiles of a sample of the owned
-    /// particles' positions (each rank's, sorted by x, every k-th). Collective; every rank
-    /// computes the same tree from the same gathered sample.
+    /// particles' positions and velocities (each rank's, sorted by position, every k-th).
+    /// Collective; every rank computes the same tree from the same gathered sample.
     fn rebalance(&mut self, particles: &Particles) {
-        let mut points: Vec<Vector> = particles.position[..particles.n_owned].to_vec();
-        // (x, y) order: the sample does not depend on where migration left the particles
-        points.sort_by(|a, b| {
+        let mut states: Vec<[f64; 2 * DIM]> = particles
+            .owned()
+            .map(|i| {
+                let (r, u) = (particles.position[i], particles.velocity[i]);
+                std::array::from_fn(|k| if k < DIM { r[k] } else { u[k - DIM] })
+            })
+            .collect();
+        // (x, y, u, v) order: the sample does not depend on where migration left the
+        // particles
+        states.sort_by(|a, b| {
             a.iter()
                 .zip(b.iter())
                 .map(|(p, q)| p.total_cmp(q))
                 .find(|order| order.is_ne())
                 .unwrap_or(std::cmp::Ordering::Equal)
         });
-        let (sample, weights) = regular_sample(&points, SAMPLE);
-        let coordinates: Vec<f64> = sample.iter().flat_map(|p| p.iter().copied()).collect();
-        let coordinates = all_gather_varcount(&self.comm, &coordinates);
+        let (sample, weights) = regular_sample(&states, SAMPLE);
+        let numbers: Vec<f64> = sample.iter().flatten().copied().collect();
+        let numbers = all_gather_varcount(&self.comm, &numbers);
         let weights = all_gather_varcount(&self.comm, &weights);
-        let points: Vec<Vector> = coordinates
-            .chunks_exact(DIM)
-            .map(Vector::from_column_slice)
-            .collect();
-        self.layout =
-            Bisection::balanced(&points, &weights, self.counts.len(), self.rule, self.band);
+        let (points, velocities): (Vec<Vector>, Vec<Vector>) = numbers
+            .chunks_exact(2 * DIM)
+            .map(|state| {
+                let (r, u) = state.split_at(DIM);
+                (Vector::from_column_slice(r), Vector::from_column_slice(u))
+            })
+            .unzip();
+        let ranks = self.counts.len();
+        self.layout = Bisection::balanced_in_flow(
+            &points,
+            &velocities,
+            &weights,
+            ranks,
+            self.rule,
+            self.band,
+        );
         self.layout_from_checkpoint = false;
     }
 

@@ -67,8 +67,10 @@ impl MpiDomain {
     /// The balanced cuts of `particles` (all owned) for this domain's ranks, rule and band.
     fn balanced_layout(&self, particles: &Particles) -> Bisection {
         let points = &particles.position[..particles.n_owned];
+        let velocities = &particles.velocity[..particles.n_owned];
         let weights = vec![1; points.len()];
-        Bisection::balanced(points, &weights, self.counts.len(), self.rule, self.band)
+        let ranks = self.counts.len();
+        Bisection::balanced_in_flow(points, velocities, &weights, ranks, self.rule, self.band)
     }
 
     /// The imbalance a fresh start settles at: the measured one for balanced cuts, 1 for the
