@@ -232,3 +232,46 @@ fn encode_and_decode() {
     assert_eq!(Bisection::decode(5, &bad), None);
     assert_eq!(Bisection::decode(1, &[]), Some(Bisection::all_on_first(1)));
 }
+
+/// A jet's column, 10 wide and 60 high, falling (v = -1) onto a plate, 60 long and 2 thick,
+/// at rest, the column's foot at the plate's middle. At rest the two are cut across y (the
+/// column's height: the longest trimmed extent, and a cut through 3 rows of 10 against 3
+/// columns of the column across x); falling, that cut has all the normal flux and the cut
+/// across x none, so x is taken. And the square of the first test keeps its x cut at rest
+/// and flowing along y, not flowing along x.
+#[test]
+fn a_cut_with_the_flow_through_it_gives_way_to_one_without() {
+    let column: Vec<Vector> = lattice(10, 60)
+        .iter()
+        .map(|p| p + Vector::new(25.0, 2.0))
+        .collect();
+    let points: Vec<Vector> = lattice(60, 2).into_iter().chain(column).collect();
+    let falling: Vec<Vector> = (0..points.len())
+        .map(|k| Vector::new(0.0, if k < 120 { 0.0 } else { -1.0 }))
+        .collect();
+    let weights = vec![1; points.len()];
+    let cut = |velocities: &[Vector]| {
+        let tree =
+            Bisection::balanced_in_flow(&points, velocities, &weights, 2, AxisRule::Bisection, 1.5);
+        tree.report()[0].axis
+    };
+    assert_eq!(cut(&[]), "y");
+    assert_eq!(cut(&falling), "x");
+    let square = lattice(20, 20);
+    let along = |u: Vector| {
+        let velocities = vec![u; square.len()];
+        let weights = vec![1; square.len()];
+        let tree = Bisection::balanced_in_flow(
+            &square,
+            &velocities,
+            &weights,
+            2,
+            AxisRule::Bisection,
+            1.5,
+        );
+        tree.report()[0].axis
+    };
+    assert_eq!(along(Vector::zeros()), "x");
+    assert_eq!(along(Vector::new(0.0, 1.0)), "x");
+    assert_eq!(along(Vector::new(1.0, 0.0)), "y");
+}
