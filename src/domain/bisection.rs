@@ -29,9 +29,14 @@
 //!   of |u . n| over the particles within the halo width, [`FLOW_PREFERENCE`]) is taken
 //!   instead, so that particles do not migrate across a cut at every step (each migration
 //!   makes both ranks search their neighbour candidates again). A developed jet on 2 ranks
-//!   is then cut along the jet (x), not across its column (y), which was measured 10-15 %
-//!   slower per step for its smaller halo (README "The decomposition over ranks"); at rest
-//!   (every case at t = 0 but the jets) nothing changes;
+//!   is then cut along the jet (x), not across its column (y), whose steps were measured
+//!   6-13 % slower for its smaller halo (README "The decomposition over ranks"). With every
+//!   velocity zero nothing changes; at t = 0 only the jets' inflow and the elliptical drop
+//!   move, and their cuts come out as before (the cuts by extent already follow the jet's
+//!   column, and the drop's flow is symmetric about them). The comparison is relative: a
+//!   residual velocity (a tank at rest keeps about 2 g dt) decides between two cuts as a
+//!   real flow would, so a rebalance of a flow at rest may pick a larger halo without
+//!   saving a migration (not seen in the cases shipped);
 //! - [`AxisRule::Slabs`] (`--decomposition slabs`): always x, `P` slabs along x by recursive
 //!   medians (on 2 ranks the cut of the slabs before bisection; on more, cuts within a
 //!   lattice column of the global quantiles they used).
@@ -49,7 +54,8 @@ use serde::Serialize;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum AxisRule {
     /// Recursive coordinate bisection: each cut across the longest extent of its part, among
-    /// the axes that balance it, or across one whose cut crosses far fewer particles.
+    /// the axes that balance it, or across one whose cut crosses far fewer particles, or one
+    /// with far less flow across it.
     #[value(name = "bisection")]
     Bisection,
     /// Slabs along x: every cut across x, where it balances its part.

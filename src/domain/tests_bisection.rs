@@ -275,3 +275,31 @@ fn a_cut_with_the_flow_through_it_gives_way_to_one_without() {
     assert_eq!(along(Vector::new(0.0, 1.0)), "x");
     assert_eq!(along(Vector::new(1.0, 0.0)), "y");
 }
+
+/// Velocities all zero give the tree of no velocities, bit for bit (the tree before the flow
+/// rule); NaN velocities (a blowing-up run) leave the pick of extent and crossing alone.
+#[test]
+fn a_flow_at_rest_or_of_nan_leaves_the_cuts_alone() {
+    let points = lattice(30, 12);
+    let weights = vec![1; points.len()];
+    let tree = |velocities: &[Vector], ranks: usize| {
+        Bisection::balanced_in_flow(
+            &points,
+            velocities,
+            &weights,
+            ranks,
+            AxisRule::Bisection,
+            1.5,
+        )
+        .encode()
+    };
+    let (rest, nan) = (
+        vec![Vector::zeros(); points.len()],
+        vec![Vector::new(f64::NAN, f64::NAN); points.len()],
+    );
+    for ranks in [2, 3, 4, 7] {
+        let without = tree(&[], ranks);
+        assert_eq!(tree(&rest, ranks), without, "{ranks} ranks at rest");
+        assert_eq!(tree(&nan, ranks), without, "{ranks} ranks, NaN velocities");
+    }
+}
