@@ -10,9 +10,9 @@
 //! ranks, and `build` what a rank spends holding the whole initial state before it has its
 //! share (about 0.05 KB per particle measured at 8 ranks; taken as 0.2 KB), for the `holders`
 //! on the host: rank 0 alone (it builds the particles or the diffusion lattice, or reads a
-//! restart's checkpoint, and sends each rank its share); by `check`, which builds that state once and runs nothing,
-//! `N build`. The count: the fluid and wall lattice of a
-//! tank or dam break, the plate, inflow, jet column and the two sheets along the plate of a
+//! restart's checkpoint, and sends each rank its share); by `check`, which builds that state
+//! once and runs nothing, `N build`. The count: the fluid and wall lattice of a tank or dam
+//! break, the plate, inflow, jet column and the two sheets along the plate of a
 //! developed jet (18 240 + 25 600 at 2.5 mm for `jet.toml`; 21 440 in the bench's state at
 //! t = 0.45 s, before the sheets reach the plate's ends), the drop's disk, the diffusion
 //! square's nodes. `CHLMPS_SKIP_MEMORY_CHECK=1` skips the guard (under `mpirun`, as rank 0
@@ -106,8 +106,9 @@ fn check_unless(case: &Case, path: &Path, asker: Asker, skip: bool) -> Result<()
 
 /// [`check`] on every rank of `world`, each for its own host (the ranks of a host counted by
 /// `MPI_Comm_split_type`, and rank 0 alone holding the whole initial state), skipped as
-/// `CHLMPS_SKIP_MEMORY_CHECK` in rank 0's environment says: all stop together if any refuses. Rank 0 reports the failure, and where
-/// rank 0's host has room the refusing ranks say why. Collective.
+/// `CHLMPS_SKIP_MEMORY_CHECK` in rank 0's environment says: all stop together if any
+/// refuses. Rank 0 reports the failure, and where rank 0's host has room the refusing ranks
+/// say why. Collective.
 pub fn check_every_host(
     world: &SimpleCommunicator,
     case: &Case,

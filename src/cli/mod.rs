@@ -12,8 +12,8 @@
 //! status `interrupted` (every rank stops at the same step). A diverged KSP solve is also collective (the
 //! converged reason comes from global norms, the same on every rank): reported once, clean
 //! exit. 101: a panic (a bug), which on more than one rank aborts the MPI job
-//! (src/cli/run.rs). Any other runtime failure on more than one rank ends with `MPI_Abort`, so that no
-//! rank waits forever for a peer that has stopped.
+//! (src/cli/run.rs). Any other runtime failure on more than one rank ends with `MPI_Abort`,
+//! so that no rank waits forever for a peer that has stopped.
 
 mod check;
 mod memory_check;

@@ -221,23 +221,22 @@ pub(crate) fn wall_or_dummy(layer: u16, wall_layers: u16) -> ParticleKind {
 /// the other ranks get an empty store, to be filled by the distribution
 /// ([`crate::domain::MpiDomain::distribute_from_first`]), so that one rank, not every rank,
 /// holds the whole initial state. A build that fails fails on every rank, with rank 0's
-/// message. Collective.
+/// message ([`crate::first_rank::share`]). Collective.
 pub fn build_on_first_rank(
     comm: &mpi::topology::SimpleCommunicator,
     case: &Case,
 ) -> Result<Particles, String> {
     use mpi::traits::*;
     let built = (comm.rank() == 0).then(|| build_initial(case));
-    let mut message = match &built {
-        Some(Err(message)) => message.clone().into_bytes(),
-        _ => Vec::new(),
-    };
-    crate::domain::exchange::broadcast_vec(comm, 0, &mut message);
-    match built {
-        Some(Ok(initial)) => Ok(initial.particles),
-        _ if !message.is_empty() => Err(String::from_utf8_lossy(&message).into_owned()),
-        _ => Ok(Particles::new()),
-    }
+    // what the others need to know: whether it was built (nothing else to send), or why not
+    let outcome = built.as_ref().map(|built| match built {
+        Ok(_) => Ok(Vec::new()),
+        Err(message) => Err(message.clone()),
+    });
+    crate::first_rank::share(comm, outcome)?;
+    Ok(built.map_or_else(Particles::new, |built| {
+        built.expect("shared as built").particles
+    }))
 }
 
 #[cfg(test)]

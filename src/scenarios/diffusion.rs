@@ -21,13 +21,13 @@
 //!
 //! Distribution: the same decomposition as the flow cases ([`MpiDomain`]): rank 0 builds
 //! the lattice and sends each rank its box (balanced by particle count; `--decomposition`);
-//! each rank receives
-//! halo copies within `re` of it (the lattice is static: one halo build serves the whole
-//! run). Owned unknowns get contiguous global rows after the rank's offset (exclusive
-//! scan), halo unknowns their owner's row; the Dirichlet values travel as the halo copies' `pressure`. The solution
-//! is written by rank 0 to `solution.csv` (every node, by global id: x, y, phi, the exact
-//! steady phi), and the case's probes, sampled every `output.probe_interval` of the march
-//! as in a flow run, to `probes.csv` (time, then phi at each probe).
+//! each rank receives halo copies within `re` of it (the lattice is static: one halo build
+//! serves the whole run). Owned unknowns get contiguous global rows after the rank's offset
+//! (exclusive scan), halo unknowns their owner's row; the Dirichlet values travel as the
+//! halo copies' `pressure`. The solution is written by rank 0 to `solution.csv` (every node,
+//! by global id: x, y, phi, the exact steady phi), and the case's probes, sampled every
+//! `output.probe_interval` of the march as in a flow run, to `probes.csv` (time, then phi at
+//! each probe).
 
 use super::diffusion_exact::square_phi;
 use crate::case::{Case, UnitSquareGeometry};
@@ -67,17 +67,17 @@ pub fn halo_width(case: &Case, spacing: f64) -> f64 {
     case.particles.re_over_d0 * spacing
 }
 
-/// The unknowns and the spacing of `geometry`'s lattice (without building it).
-fn lattice_sizes(geometry: &UnitSquareGeometry) -> (usize, f64) {
+/// The nodes, the unknowns and the spacing of `geometry`'s lattice (without building it).
+fn lattice_sizes(geometry: &UnitSquareGeometry) -> (usize, usize, f64) {
     let n = geometry.divisions as usize;
-    ((n - 1) * (n - 1), geometry.spacing())
+    ((n + 1) * (n + 1), (n - 1) * (n - 1), geometry.spacing())
 }
 
 /// Builds the lattice of `geometry`.
 pub fn build_lattice(geometry: &UnitSquareGeometry) -> DiffusionLattice {
     let n = geometry.divisions as usize;
-    let (unknowns, spacing) = lattice_sizes(geometry);
-    let mut particles = Particles::with_capacity((n + 1) * (n + 1));
+    let (nodes, unknowns, spacing) = lattice_sizes(geometry);
+    let mut particles = Particles::with_capacity(nodes);
     for j in 0..=n {
         for i in 0..=n {
             let p = Vector::new(i as f64 * spacing, j as f64 * spacing);
@@ -305,8 +305,7 @@ pub fn run(
     decomposition: AxisRule,
 ) -> Result<(DiffusionResult, Solver), DiffusionFailure> {
     // Rank 0 alone builds the lattice and sends each rank its share.
-    let (unknowns, spacing) = lattice_sizes(geometry);
-    let total_particles = (geometry.divisions as usize + 1).pow(2);
+    let (total_particles, unknowns, spacing) = lattice_sizes(geometry);
     let mut particles = phases.time("setup", || match comm.rank() {
         0 => build_lattice(geometry).particles,
         _ => Particles::new(),

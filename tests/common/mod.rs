@@ -230,19 +230,27 @@ pub fn mpirun_with_env(
 /// the command [`mpirun_with_env`] runs, for a test that drives the process itself (it must
 /// hold [`one_mpi_job_at_a_time`] and an [`OpenMpiTmpdir`] while the job runs).
 pub fn mpirun_command(ranks: usize, env: &[(&str, &str)]) -> Command {
+    let mut command = setsid_mpirun(ranks);
+    command.args(["-n", &ranks.to_string()]);
+    for (name, value) in env {
+        command.env(name, value).args(["-x", name]);
+    }
+    command.arg(chlmps_binary()).current_dir(repo_root());
+    command
+}
+
+/// `setsid mpirun` run as root, unbound, oversubscribed beyond two of its `ranks`: what
+/// every `mpirun` of the tests starts with.
+fn setsid_mpirun(ranks: usize) -> Command {
     let mut command = Command::new("setsid");
     command
         .arg("mpirun")
         .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
         .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
-        .args(["-n", &ranks.to_string(), "--bind-to", "none"]);
+        .args(["--bind-to", "none"]);
     if ranks > 2 {
         command.arg("--oversubscribe");
     }
-    for (name, value) in env {
-        command.env(name, value).args(["-x", name]);
-    }
-    command.arg(chlmps_binary()).current_dir(repo_root());
     command
 }
 
@@ -259,15 +267,7 @@ pub struct RankSetting<'a> {
 /// host's ranks only.
 pub fn mpirun_ranks_apart(ranks: &[RankSetting], args: &[&str], limit: Duration) -> Finished {
     let _guard = one_mpi_job_at_a_time();
-    let mut command = Command::new("setsid");
-    command
-        .arg("mpirun")
-        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
-        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
-        .args(["--bind-to", "none"]);
-    if ranks.len() > 2 {
-        command.arg("--oversubscribe");
-    }
+    let mut command = setsid_mpirun(ranks.len());
     for (k, rank) in ranks.iter().enumerate() {
         if k > 0 {
             command.arg(":");

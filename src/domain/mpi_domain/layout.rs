@@ -85,12 +85,11 @@ impl MpiDomain {
 
     /// Sends each rank its share of `particles`, which rank 0 alone holds (all owned; the
     /// other ranks' stores empty), as rank 0 built them or read them from a checkpoint: in
-    /// the `saved` layout of a
-    /// checkpoint written on this rank count, so that a restart decomposes as the run did
-    /// and continues bit for bit (whatever the rule; the next rebalance follows it),
-    /// otherwise balanced as `start` says, for a halo of `halo_width`
-    /// ([`MpiDomain::distribute_from_first`]). Collective. Err (naming the checkpoint) if a
-    /// layout for this rank count is not a tree of cuts.
+    /// the `saved` layout of a checkpoint written on this rank count, so that a restart
+    /// decomposes as the run did and continues bit for bit (whatever the rule; the next
+    /// rebalance follows it), otherwise balanced as `start` says, for a halo of
+    /// `halo_width` ([`MpiDomain::distribute_from_first`]). Collective. Err (naming the
+    /// checkpoint) if a layout for this rank count is not a tree of cuts.
     pub fn lay_out(
         &mut self,
         particles: &mut Particles,
