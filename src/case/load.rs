@@ -43,13 +43,79 @@ pub fn parse_and_validate(text: &str, file: &str) -> Result<Case, CaseError> {
 }
 
 fn syntax_error(text: &str, file: &str, error: &toml::de::Error) -> CaseError {
+    let span = error.span();
+    let duplicate = span
+        .as_ref()
+        .filter(|_| error.message() == "duplicate key")
+        .and_then(|span| duplicate_key_detail(text, span));
+    let (field, reason) = match duplicate {
+        // toml's own message names neither the key nor where it was first set
+        Some((path, first)) => {
+            let first = first.map_or(String::new(), |line| format!(", first set on line {line}"));
+            (Some(path), format!("invalid TOML: duplicate key{first}"))
+        }
+        None => (None, format!("invalid TOML: {}", error.message())),
+    };
     let issue = CaseIssue {
         file: file.to_string(),
-        location: error.span().map(|span| location_in(text, span.start)),
-        field: None,
-        reason: format!("invalid TOML: {}", error.message()),
+        location: span.map(|span| location_in(text, span.start)),
+        field,
+        reason,
     };
     CaseError::new(CaseErrorKind::Syntax, vec![issue])
+}
+
+/// The path of the key that toml reports as a duplicate at `span` (the key as written, in
+/// the table whose header is in force there, or the header itself), and the line where the
+/// text before the duplicate's line first sets it, if that text parses and sets it. `None`
+/// where the span does not start a key (a duplicate inside an inline table is named by the
+/// table's path only through toml's location).
+fn duplicate_key_detail(text: &str, span: &Range<usize>) -> Option<(String, Option<usize>)> {
+    let key = text.get(span.clone())?.trim();
+    let key = key.trim_matches(|c| c == '"' || c == '\'');
+    if key.is_empty() || key.contains(['{', '=', '\n']) {
+        return None;
+    }
+    let line_start = text[..span.start]
+        .rfind('\n')
+        .map_or(0, |newline| newline + 1);
+    if !text[line_start..span.start]
+        .trim_start()
+        .chars()
+        .all(|c| c == '[')
+    {
+        return None; // not the line's first key: inside an inline table
+    }
+    let line = &text[line_start..];
+    let before = &text[..line_start];
+    let header_of = |line: &str| {
+        let line = line.trim_start();
+        let array = line.starts_with("[[");
+        let name = line.trim_start_matches('[').split(']').next()?.trim();
+        let key_like = |c: char| c.is_alphanumeric() || "_-.\" ".contains(c);
+        (line.starts_with('[') && !name.is_empty() && name.chars().all(key_like))
+            .then(|| (name.to_string(), array))
+    };
+    let path = match header_of(line) {
+        Some((name, false)) => name,
+        Some((_, true)) => return None, // `[[x]]` repeated is a new element, never a duplicate
+        None => match before.lines().rev().find_map(header_of) {
+            None => key.to_string(),
+            Some((table, false)) => join(&table, key),
+            Some((table, true)) => {
+                let header = format!("[[{table}]]");
+                let element = before.lines().filter(|l| l.trim() == header).count();
+                join(&format!("{table}[{}]", element.saturating_sub(1)), key)
+            }
+        },
+    };
+    let first = SourceMap::parse(before).ok().and_then(|map| {
+        map.contains(&path)
+            .then(|| map.location_of(&path))
+            .flatten()
+            .map(|location| location.line)
+    });
+    Some((path, first))
 }
 
 /// A serde error, with the field path worked out from the error's span.

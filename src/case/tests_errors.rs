@@ -223,6 +223,32 @@ fn syntax_error() {
 }
 
 #[test]
+fn a_duplicate_key_is_named_with_the_line_that_first_set_it() {
+    let error = error_of(&with_line(11, "d0 = 0.01\nd0 = 0.02"));
+    assert_eq!(error.kind(), CaseErrorKind::Syntax);
+    assert_eq!(
+        error.first().to_string(),
+        "cases/x.toml:12:1: particles.d0: invalid TOML: duplicate key, first set on line 11"
+    );
+    assert_eq!(
+        message(&with_line(24, "name = \"C\"")),
+        "cases/x.toml:24:1: probes[1].name: invalid TOML: duplicate key, first set on line 23"
+    );
+    assert_eq!(
+        message(&with_line(10, "[case]")),
+        "cases/x.toml:10:2: case: invalid TOML: duplicate key, first set on line 1"
+    );
+    // inside an inline table toml's location alone points at it
+    assert_eq!(
+        message(&with_line(
+            16,
+            "[physics]\ngravity = { kind = \"none\", kind = \"none\" }"
+        )),
+        "cases/x.toml:17:28: invalid TOML: duplicate key"
+    );
+}
+
+#[test]
 fn inconsistent_geometry_and_ranges() {
     assert_eq!(
         message(&with_line(7, "water_depth = 0.3")),
