@@ -79,20 +79,21 @@ fn duplicate_key_detail(text: &str, span: &Range<usize>) -> Option<(String, Opti
     let line_start = text[..span.start]
         .rfind('\n')
         .map_or(0, |newline| newline + 1);
-    if !text[line_start..span.start]
+    let key_like = |c: char| c.is_alphanumeric() || "_-.\"' ".contains(c);
+    // what precedes the key on its line: a header's brackets, the parents of a dotted key
+    let lead = text[line_start..span.start]
         .trim_start()
-        .chars()
-        .all(|c| c == '[')
-    {
+        .trim_start_matches('[');
+    if !(lead.is_empty() || lead.ends_with('.') && lead.chars().all(key_like)) {
         return None; // not the line's first key: inside an inline table
     }
+    let key = format!("{}{key}", lead.replace(['"', '\'', ' '], ""));
     let line = &text[line_start..];
     let before = &text[..line_start];
     let header_of = |line: &str| {
         let line = line.trim_start();
         let array = line.starts_with("[[");
         let name = line.trim_start_matches('[').split(']').next()?.trim();
-        let key_like = |c: char| c.is_alphanumeric() || "_-.\" ".contains(c);
         (line.starts_with('[') && !name.is_empty() && name.chars().all(key_like))
             .then(|| (name.to_string(), array))
     };
@@ -100,12 +101,12 @@ fn duplicate_key_detail(text: &str, span: &Range<usize>) -> Option<(String, Opti
         Some((name, false)) => name,
         Some((_, true)) => return None, // `[[x]]` repeated is a new element, never a duplicate
         None => match before.lines().rev().find_map(header_of) {
-            None => key.to_string(),
-            Some((table, false)) => join(&table, key),
+            None => key,
+            Some((table, false)) => join(&table, &key),
             Some((table, true)) => {
                 let header = format!("[[{table}]]");
                 let element = before.lines().filter(|l| l.trim() == header).count();
-                join(&format!("{table}[{}]", element.saturating_sub(1)), key)
+                join(&format!("{table}[{}]", element.saturating_sub(1)), &key)
             }
         },
     };

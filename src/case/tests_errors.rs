@@ -238,6 +238,13 @@ fn a_duplicate_key_is_named_with_the_line_that_first_set_it() {
         message(&with_line(10, "[case]")),
         "cases/x.toml:10:2: case: invalid TOML: duplicate key, first set on line 1"
     );
+    assert_eq!(
+        message(&with_line(
+            16,
+            "[physics]\ngravity.kind = \"none\"\ngravity.kind = \"none\""
+        )),
+        "cases/x.toml:18:9: physics.gravity.kind: invalid TOML: duplicate key, first set on line 17"
+    );
     // inside an inline table toml's location alone points at it
     assert_eq!(
         message(&with_line(
