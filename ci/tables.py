@@ -33,6 +33,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+from tanktables import collisions as collision_tables
 from tanktables import decomposition as decomposition_table
 from tanktables import drop as drop_table
 from tanktables import impact as impact_tables
@@ -138,6 +139,7 @@ TABLES = {
     "jets-fine-seeds": jet_tables.jets_fine_seeds,
     "jets-fig14-seeds": jet_tables.jets_fig14_seeds,
     "noise-scale": noise_scale_tables.noise_scale,
+    "jets-collisions": collision_tables.jets_collisions,
     "jets-impact": impact_tables.jets_impact,
     "jets-impact-seeds": impact_tables.jets_impact_seeds,
     "jets-surface": surface_tables.jets_surface,

@@ -1,0 +1,101 @@
+"""The noise at D against the collision distance (README "The noise at D, HL against CHL").
+
+Our jets need the collision model (README "Jets"); the paper's method has none. Its pairs may
+then come closer than ours, where the two Laplacians part: HL's pair coefficient
+(w'' - w'/r) / n0 = 60 s (1 - s)^2 / (re^2 n0), s = r/re, falls to 0 as a pair closes in, CHL's,
+[(w'' - 4 w'/r) Q + (w'/r) tr C] / n0 = c0 (1 - s)^2 (20 + 40 s) / (re^2 n0) with the lattice
+C = c0 I, keeps 20 c0 / (re^2 n0) (method.md's kernel and CHL). If that were where CHL's
+advantage at D lies, letting pairs come closer (a shorter collision distance) would bring CHL's
+noise below HL's. The table runs §4.4 at d0 = 10 mm over the five seeds of jets-seeds with the
+collision distance changed, and gives beside it the two coefficients' ratio at that distance.
+"""
+
+from . import jets, runs
+
+RE_OVER_D0 = 2.4          # the cases' re (eq. 26)
+SHIPPED = 0.8             # [scheme.collision]'s default distance (d0)
+DISTANCES = (0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9)
+# at the paper's d0 = 2.5 mm (`--full`; 5-6 min per run), the distance where 10 mm came nearest
+# to CHL below HL; as shipped there is jets-fine-seeds' first variant
+FINE_D0 = 0.0025
+FINE_DISTANCES = (0.7,)
+
+
+def lattice_c0():
+    """C_i on the full square lattice, c0 I: c0 = 1 / (-(1/n0) sum_j (w'/r) x_ij^2), d0 = 1."""
+    re, m = RE_OVER_D0, 3
+    pairs = [(i, j) for i in range(-m, m + 1) for j in range(-m, m + 1)
+             if 0 < (i * i + j * j) ** 0.5 < re]
+    s = [((i * i + j * j) ** 0.5 / re, i) for i, j in pairs]
+    n0 = sum((1 - t) ** 4 * (1 + 4 * t) for t, _ in s)
+    return n0 / sum(20 * (1 - t) ** 3 / re ** 2 * i * i for t, i in s)
+
+
+def pair_coefficient_ratio(distance_over_d0):
+    """CHL's pair coefficient over HL's at r = distance (C_i at its lattice value)."""
+    s = distance_over_d0 / RE_OVER_D0
+    return lattice_c0() * (20 + 40 * s) / (60 * s)
+
+
+def _edits(distance):
+    if distance == SHIPPED:
+        return "as-shipped", []
+    return (f"collision-{distance:g}",
+            [(r"^\[scheme\.collision\].*$", f"[scheme.collision]\ndistance_over_d0 = {distance:g}")])
+
+
+def _rows(case, d0, distances):
+    """A row per distance: HL and CHL noise at D, means over the seeds, and their ratios."""
+    lines = []
+    for distance in distances:
+        tag, edits = _edits(distance)
+        figures, ratios = [], []
+        for seed in jets.SEEDS:
+            hl, chl = (jets._seed_run(case, d0, scheme, seed, tag, edits)
+                       for scheme in ("hl", "chl"))
+            if hl is None or chl is None:
+                ratios.append("blew up")
+                continue
+            figures.append((hl, chl))
+            ratios.append(f"{chl[0] / hl[0]:.2f}")
+        label = (f"{distance:g} d0" + (" (as shipped)" if distance == SHIPPED else "")
+                 + ("" if d0 is None else f", d0 = {d0 * 1000:g} mm"))
+        coefficient = f"{pair_coefficient_ratio(distance):.2f}"
+        if not figures:
+            lines.append(f"| {label} | {coefficient} | blew up in every seed | | | | | | | |")
+            continue
+        hl_noise, hl_robust, chl_noise, chl_robust = (
+            sum(f[s][k] for f in figures) / len(figures) for s in (0, 1) for k in (0, 1))
+        below = sum(1 for hl, chl in figures if chl[0] < hl[0])
+        lines.append(
+            f"| {label} | {coefficient} | {hl_noise:.0f} | {chl_noise:.0f} "
+            f"| {chl_noise / hl_noise:.2f} | {below} of {len(figures)} | {hl_robust:.0f} "
+            f"| {chl_robust:.0f} | {chl_robust / hl_robust:.2f} | {', '.join(ratios)} |")
+    return lines
+
+
+def jets_collisions():
+    lines = [
+        "| collision distance | CHL / HL pair coefficient there | HL noise (Pa) | CHL noise (Pa) "
+        "| CHL / HL | CHL below HL in | HL robust (Pa) | CHL robust (Pa) | CHL / HL (robust) "
+        "| CHL / HL per seed |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|",
+    ]
+    lines += _rows(jets.NOISE_CASE, None, DISTANCES)
+    if jets.FULL:
+        lines += _rows(jets.FINE_NOISE_CASE, FINE_D0, FINE_DISTANCES)
+    else:
+        lines.append(f"| {', '.join(f'{d:g}' for d in FINE_DISTANCES)} d0, d0 = "
+                     f"{FINE_D0 * 1000:g} mm | Not run (`ci/tables jets-collisions --full`) "
+                     "| | | | | | | | |")
+    lines += ["", f"`{jets.NOISE_CASE}` (§4.4, d0 = 10 mm, to 0.8 s) with `[scheme.collision] "
+              "distance_over_d0` changed (restitution 0.2 as shipped), over the seeds "
+              f"{', '.join(map(str, jets.SEEDS))} of its perturbation, and (`--full`) "
+              f"`{jets.FINE_NOISE_CASE}` at d0 = {FINE_D0 * 1000:g} mm (to 1 s; steady window "
+              "0.7-1.0 s; as shipped there: `jets-fine-seeds`); noise at D over the steady "
+              "window (0.56-0.8 s at 10 mm): standard deviation about the steady value and 1.4826 x the "
+              "median absolute deviation (robust), means over the seeds; the pair coefficient: "
+              "CHL's over HL's at r = the collision distance, with C_i at its lattice value "
+              f"c0 I, c0 = {lattice_c0():.4f} (ci/tanktables/collisions.py). {runs.RANKS} ranks. "
+              "Regenerated by `ci/tables jets-collisions`."]
+    return "\n".join(lines) + "\n"
