@@ -288,6 +288,32 @@ fn a_collapsing_time_step_stops_the_run_as_a_blow_up() {
     assert_dumped_without_summary(&out, 2);
 }
 
+/// A step that starts with a particle faster than `time.speed_limit_over_u_ref` times the
+/// case's reference speed (a runaway, which eq. 28's shrinking step would otherwise follow
+/// to the end) stops the run as a blow-up: here the jet's inflow at U = 1.32 m/s against a
+/// limit of 0.5 U.
+#[test]
+fn a_particle_past_the_speed_limit_stops_the_run_as_a_blow_up() {
+    let path = common::repo_root().join("cases").join("jet-coarse.toml");
+    let text = std::fs::read_to_string(path).expect("read case");
+    let edited = text.replace(
+        "courant = 0.2",
+        "courant = 0.2\nspeed_limit_over_u_ref = 0.5",
+    );
+    assert!(edited.contains("speed_limit_over_u_ref = 0.5"));
+    let (finished, out) = run_to_failure("speed-limit", &edited);
+    assert!(
+        finished.stderr.contains("step 1,")
+            && finished.stderr.contains(
+                "the largest particle speed, 1.320e0 m/s, is 1.0 times u_ref = 1.32 m/s, above \
+                 time.speed_limit_over_u_ref = 0.5"
+            ),
+        "{}",
+        finished.describe()
+    );
+    assert_dumped_without_summary(&out, 2);
+}
+
 /// A step whose explicit update moves a particle more than d0 / 2 (which the halo of
 /// re + d0 copies built at the step's start no longer covers) stops the run: here the tank at
 /// rest from t = 0 with dt_max = 0.05 s, whose first step (u_max = 0, so dt = dt_max) moves

@@ -333,6 +333,14 @@ pub struct TimeControl {
     /// Default: 0.2 (the paper's).
     #[serde(default = "default_courant")]
     pub courant: f64,
+    /// Flow runs: a step that starts with a particle faster than this multiple of the case's
+    /// reference speed u_ref (the jet's U, sqrt(2 g_max h) for a tank or dam break, A0 R for
+    /// the drop; `chlmps check` prints it) stops the run as a blow-up, > 0. Default: 50, far
+    /// above any speed of these flows (the fastest run of the README's tables that it leaves
+    /// alone reaches 35 U), far below a runaway's (a §4.4 jet with its collisions at 0.6 d0
+    /// reached 712 U, its time step cut 70-fold, its pressure at D 10^7 Pa).
+    #[serde(default = "default_speed_limit_over_u_ref")]
+    pub speed_limit_over_u_ref: f64,
     /// Transient or steady. Default: `"transient"`.
     #[serde(default = "default_time_mode")]
     pub mode: TimeMode,
@@ -496,6 +504,10 @@ pub struct Petsc {
 
 fn default_courant() -> f64 {
     0.2
+}
+
+fn default_speed_limit_over_u_ref() -> f64 {
+    50.0
 }
 
 fn default_time_mode() -> TimeMode {

@@ -52,8 +52,13 @@ impl Case {
                     time.end
                 ),
             };
+            let limit = if self.geometry.is_flow() {
+                format!(", speed limit {} u_ref", Num(time.speed_limit_over_u_ref))
+            } else {
+                String::new()
+            };
             lines.push(format!(
-                "time: {mode}, dt_max = {} s, courant = {}",
+                "time: {mode}, dt_max = {} s, courant = {}{limit}",
                 Num(time.dt_max),
                 time.courant
             ));

@@ -475,6 +475,7 @@ fn check_time(check: &mut Checker, case: &Case) {
         );
         check.fail("time.courant", reason);
     }
+    check.positive("time.speed_limit_over_u_ref", time.speed_limit_over_u_ref);
     check.positive("time.steady_tolerance", time.steady_tolerance);
     // only the diffusion march stops at a steady state (src/scenarios/diffusion.rs); a flow
     // run that accepted the mode would run to time.end regardless

@@ -26,8 +26,8 @@ use super::elliptical_drop::{DropFigures, DropRecorder};
 use super::flow_meter::{peak_memory, PeakMemory, RunLimits, StepMeter, StepTiming};
 use super::flow_probes::{probe_statistics, write_probe_csv, ProbeSeries, ProbeStatistics};
 use super::step_failure::{
-    escaped, failure_at_step_end, injected_failure, with_probes_until_failure, InjectedFailure,
-    Recorded, StepEnd, DT_COLLAPSE_FRACTION,
+    escaped, failure_at_step_end, injected_failure, speed_failure, with_probes_until_failure,
+    InjectedFailure, Recorded, SpeedLimit, StepEnd,
 };
 use crate::boundary::{OpenBoundaries, ParticleLedger};
 use crate::case::{Case, ProbeSampling};
@@ -296,6 +296,7 @@ pub fn run(
     let mut meter = StepMeter::new(controls.limits.timed_steps);
     let dump_interval = crate::output::dump::interval_from_env(comm);
     let injected_failure = injected_failure(comm)?;
+    let speed_limit = SpeedLimit::of_case(case);
     let output = &case.output;
     let checkpointing = output.checkpoint_steps > 0 || output.checkpoint_minutes > 0.0;
     let mut last_checkpoint: Option<(String, usize)> = None;
@@ -321,15 +322,9 @@ pub fn run(
         state.max_speed = state.max_speed.max(max_speed);
         let courant_dt = projection.model.time_step(max_speed);
         let dt = courant_dt.min(time.end - t);
-        // A time step that eq. 28 has cut to a thousandth of dt_max means particle speeds a
-        // thousand times the flow's: a blow-up in progress (left alone, dt falls to 1e-25 s
-        // and the run never ends). Stop it like any other blow-up, before the step.
-        let collapsed = courant_dt < DT_COLLAPSE_FRACTION * projection.model.dt_max;
-        let report = if collapsed {
-            Err(format!(
-                "the time step (eq. 28) fell to {courant_dt:.3e} s, below {DT_COLLAPSE_FRACTION:e} \
-                 dt_max: the largest particle speed is {max_speed:.3e} m/s"
-            ))
+        let runaway = speed_failure(max_speed, courant_dt, projection.model.dt_max, speed_limit);
+        let report = if let Some(runaway) = runaway {
+            Err(runaway)
         } else if let Some((_, kind)) = injected_failure.filter(|&(at, _)| at == step) {
             let injected = format!(
                 "a failure injected on rank {} (CHLMPS_FAIL_AT)",

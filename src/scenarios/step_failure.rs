@@ -14,6 +14,7 @@ use crate::boundary::OpenBoundaries;
 use crate::case::Case;
 use crate::domain::Domain;
 use crate::first_rank;
+use crate::geometry::summary::TimeStepBound;
 use crate::output::dump::write_dump;
 use crate::particles::{ParticleKind, Particles};
 use mpi::topology::SimpleCommunicator;
@@ -205,6 +206,52 @@ pub fn with_probes_until_failure(
 /// 25 m/s in a tank whose water moves at centimetres per second).
 pub const DT_COLLAPSE_FRACTION: f64 = 1e-3;
 
+/// `time.speed_limit_over_u_ref` times the case's reference speed u_ref
+/// ([`TimeStepBound::of_case`]); `None` without one (u_ref = 0: a tank without gravity).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpeedLimit {
+    pub u_ref: f64,
+    pub over_u_ref: f64,
+}
+
+impl SpeedLimit {
+    pub fn of_case(case: &Case) -> Option<SpeedLimit> {
+        let u_ref = TimeStepBound::of_case(case)?.u_ref;
+        let over_u_ref = case.time.as_ref()?.speed_limit_over_u_ref;
+        (u_ref > 0.0).then_some(SpeedLimit { u_ref, over_u_ref })
+    }
+}
+
+/// The two blow-ups a step's largest particle speed `max_speed` (every rank's) shows before
+/// the step, stopped like any other: a time step (eq. 28, `courant_dt`) cut to a thousandth of
+/// `dt_max`, which means speeds a thousand times the flow's (left alone, dt falls to 1e-25 s
+/// and the run never ends), and a speed above the case's limit, a runaway the Courant step
+/// would follow down at ever greater cost and an ever less physical pressure (a §4.4 jet
+/// reached 712 U, its dt cut 70-fold, the pressure at D 10^7 Pa, and finished).
+pub fn speed_failure(
+    max_speed: f64,
+    courant_dt: f64,
+    dt_max: f64,
+    limit: Option<SpeedLimit>,
+) -> Option<String> {
+    if courant_dt < DT_COLLAPSE_FRACTION * dt_max {
+        return Some(format!(
+            "the time step (eq. 28) fell to {courant_dt:.3e} s, below {DT_COLLAPSE_FRACTION:e} \
+             dt_max: the largest particle speed is {max_speed:.3e} m/s"
+        ));
+    }
+    let limit = limit?;
+    (max_speed > limit.over_u_ref * limit.u_ref).then(|| {
+        format!(
+            "the largest particle speed, {max_speed:.3e} m/s, is {:.1} times u_ref = {} m/s, \
+             above time.speed_limit_over_u_ref = {}",
+            max_speed / limit.u_ref,
+            limit.u_ref,
+            limit.over_u_ref
+        )
+    })
+}
+
 /// The first owned fluid particle that left through a wall, and the wall.
 pub fn escaped(
     case: &Case,
@@ -227,4 +274,23 @@ pub fn escaped(
                 && (r.x < -margin || r.x > tank.length + margin || r.y < -margin)
         })
         .map(|i| (i, "a wall of the tank"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{speed_failure, SpeedLimit};
+
+    #[test]
+    fn speeds_stop_a_run_past_the_limit_or_with_a_collapsed_step() {
+        let limit = Some(SpeedLimit {
+            u_ref: 2.0,
+            over_u_ref: 50.0,
+        });
+        assert_eq!(speed_failure(100.0, 1e-4, 2e-4, limit), None);
+        let runaway = speed_failure(100.5, 1e-4, 2e-4, limit).expect("past 50 u_ref");
+        assert!(runaway.contains("is 50.2 times u_ref = 2 m/s"), "{runaway}");
+        assert_eq!(speed_failure(1e6, 1e-4, 2e-4, None), None);
+        let collapsed = speed_failure(1.0, 1e-7, 2e-4, None).expect("below 1e-3 dt_max");
+        assert!(collapsed.contains("fell to 1.000e-7 s"), "{collapsed}");
+    }
 }
