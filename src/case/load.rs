@@ -65,57 +65,35 @@ fn syntax_error(text: &str, file: &str, error: &toml::de::Error) -> CaseError {
     CaseError::new(CaseErrorKind::Syntax, vec![issue])
 }
 
-/// The path of the key that toml reports as a duplicate at `span` (the key as written, in
-/// the table whose header is in force there, or the header itself), and the line where the
-/// text before the duplicate's line first sets it, if that text parses and sets it. `None`
-/// where the span does not start a key (a duplicate inside an inline table is named by the
-/// table's path only through toml's location).
+/// The path of the key that toml reports as a duplicate at `span`, and the line that first
+/// set it. toml works the path out itself: the duplicate (the key as written at `span`, or a
+/// table header's name) is renamed to a key no case file uses, the text parsed again, and the
+/// path that toml gives the new key read back with the written name in its place; the first
+/// setting is that path's place in the renamed text. So headers with comments or spaces, keys
+/// in `[[probes]]` elements, dotted and quoted keys and inline tables over several lines come
+/// out as toml reads them. `None` where the renamed text does not parse either (a second
+/// error) or does not hold the new key.
 fn duplicate_key_detail(text: &str, span: &Range<usize>) -> Option<(String, Option<usize>)> {
-    let key = text.get(span.clone())?.trim();
-    let key = key.trim_matches(|c| c == '"' || c == '\'');
-    if key.is_empty() || key.contains(['{', '=', '\n']) {
+    const RENAMED: &str = "chlmps-duplicate-key";
+    let written: String = text
+        .get(span.clone())?
+        .chars()
+        .filter(|c| !(c.is_whitespace() || *c == '"' || *c == '\''))
+        .collect();
+    if written.is_empty() || written.contains(RENAMED) {
         return None;
     }
-    let line_start = text[..span.start]
-        .rfind('\n')
-        .map_or(0, |newline| newline + 1);
-    let key_like = |c: char| c.is_alphanumeric() || "_-.\"' ".contains(c);
-    // what precedes the key on its line: a header's brackets, the parents of a dotted key
-    let lead = text[line_start..span.start]
-        .trim_start()
-        .trim_start_matches('[');
-    if !(lead.is_empty() || lead.ends_with('.') && lead.chars().all(key_like)) {
-        return None; // not the line's first key: inside an inline table
-    }
-    let key = format!("{}{key}", lead.replace(['"', '\'', ' '], ""));
-    let line = &text[line_start..];
-    let before = &text[..line_start];
-    let header_of = |line: &str| {
-        let line = line.trim_start();
-        let array = line.starts_with("[[");
-        let name = line.trim_start_matches('[').split(']').next()?.trim();
-        (line.starts_with('[') && !name.is_empty() && name.chars().all(key_like))
-            .then(|| (name.to_string(), array))
-    };
-    let path = match header_of(line) {
-        Some((name, false)) => name,
-        Some((_, true)) => return None, // `[[x]]` repeated is a new element, never a duplicate
-        None => match before.lines().rev().find_map(header_of) {
-            None => key,
-            Some((table, false)) => join(&table, &key),
-            Some((table, true)) => {
-                let header = format!("[[{table}]]");
-                let element = before.lines().filter(|l| l.trim() == header).count();
-                join(&format!("{table}[{}]", element.saturating_sub(1)), &key)
-            }
-        },
-    };
-    let first = SourceMap::parse(before).ok().and_then(|map| {
-        map.contains(&path)
-            .then(|| map.location_of(&path))
-            .flatten()
-            .map(|location| location.line)
-    });
+    let renamed = format!("{}{RENAMED}{}", &text[..span.start], &text[span.end..]);
+    let map = SourceMap::parse(&renamed).ok()?;
+    let path = map.paths().find_map(|path| {
+        let end = path.find(RENAMED)? + RENAMED.len();
+        Some(path[..end].replacen(RENAMED, &written, 1))
+    })?;
+    let first = map
+        .contains(&path)
+        .then(|| map.location_of(&path))
+        .flatten()
+        .map(|location| location.line);
     Some((path, first))
 }
 

@@ -37,6 +37,11 @@ impl SourceMap {
         })
     }
 
+    /// Every path the document writes, in the order of its entries.
+    pub fn paths(&self) -> impl Iterator<Item = &str> {
+        self.entries.iter().map(|entry| entry.path.as_str())
+    }
+
     /// Whether the document writes this path (a key or a table header).
     pub fn contains(&self, path: &str) -> bool {
         self.entries.iter().any(|entry| entry.path == path)

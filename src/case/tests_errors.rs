@@ -245,13 +245,51 @@ fn a_duplicate_key_is_named_with_the_line_that_first_set_it() {
         )),
         "cases/x.toml:18:9: physics.gravity.kind: invalid TOML: duplicate key, first set on line 17"
     );
-    // inside an inline table toml's location alone points at it
+    // inside an inline table, on one line or over several (TOML 1.1)
     assert_eq!(
         message(&with_line(
             16,
             "[physics]\ngravity = { kind = \"none\", kind = \"none\" }"
         )),
-        "cases/x.toml:17:28: invalid TOML: duplicate key"
+        "cases/x.toml:17:28: physics.gravity.kind: invalid TOML: duplicate key, first set on line 17"
+    );
+    assert_eq!(
+        message(&with_line(
+            16,
+            "[physics]\ngravity = {\n  kind = \"none\",\n  kind = \"none\"\n}"
+        )),
+        "cases/x.toml:19:3: physics.gravity.kind: invalid TOML: duplicate key, first set on line 18"
+    );
+}
+
+#[test]
+fn a_duplicate_key_is_named_as_toml_reads_the_text_around_it() {
+    // a `[[probes]]` header with a comment or spaces still opens the next element
+    let text = with_line(22, "[[ probes ]] # the second probe");
+    let text = text.replace(
+        "quantity = \"pnd-ratio\"\n",
+        "quantity = \"pnd-ratio\"\nname = \"C\"\n",
+    );
+    assert_eq!(
+        message(&text),
+        "cases/x.toml:26:1: probes[1].name: invalid TOML: duplicate key, first set on line 23"
+    );
+    // a header-like line inside a multi-line string is not a header
+    assert_eq!(
+        message(&with_line(
+            2,
+            "name = \"x\"\ndescription = \"\"\"\n[physics]\n\"\"\"\nname = \"y\""
+        )),
+        "cases/x.toml:6:1: case.name: invalid TOML: duplicate key, first set on line 2"
+    );
+    // a quoted key and a quoted header name are named without their quotes
+    assert_eq!(
+        message(&with_line(11, "d0 = 0.01\n\"d0\" = 0.02")),
+        "cases/x.toml:12:1: particles.d0: invalid TOML: duplicate key, first set on line 11"
+    );
+    assert_eq!(
+        message(&with_line(10, "[\"case\"]")),
+        "cases/x.toml:10:2: case: invalid TOML: duplicate key, first set on line 1"
     );
 }
 
