@@ -314,6 +314,28 @@ fn a_particle_past_the_speed_limit_stops_the_run_as_a_blow_up() {
     assert_dumped_without_summary(&out, 2);
 }
 
+/// A particle past the speed limit after the last step, which no next step checks, stops
+/// the run too, rather than letting it report complete: here the dam break (at rest at t = 0)
+/// run for one step of 1 ms, after which its water falls at about g dt = 9.8e-3 m/s, against
+/// a limit of 1e-3 u_ref = 2.4e-3 m/s.
+#[test]
+fn a_particle_past_the_speed_limit_after_the_last_step_stops_the_run() {
+    let path = common::repo_root().join("cases").join("dambreak.toml");
+    let text = std::fs::read_to_string(path).expect("read case");
+    let edited = text.replace("end = 0.3 ", "end = 1e-3\nspeed_limit_over_u_ref = 1e-3 ");
+    assert!(edited.contains("speed_limit_over_u_ref = 1e-3"));
+    let (finished, out) = run_to_failure("speed-limit-last-step", &edited);
+    assert!(
+        finished
+            .stderr
+            .contains("step 1, t = 1.000000e-3 s: the largest particle speed")
+            && finished.stderr.contains("times u_ref = 2.394 m/s, above"),
+        "{}",
+        finished.describe()
+    );
+    assert_dumped_without_summary(&out, 2);
+}
+
 /// A step whose explicit update moves a particle more than d0 / 2 (which the halo of
 /// re + d0 copies built at the step's start no longer covers) stops the run: here the tank at
 /// rest from t = 0 with dt_max = 0.05 s, whose first step (u_max = 0, so dt = dt_max) moves

@@ -9,6 +9,7 @@ use super::schema::{
     Case, DisorderDirection, DisorderDistribution, DummyPressure, GradientScheme,
     LaplacianNormalisation, TimeMode, WallSurface,
 };
+use crate::geometry::summary::{significant, TimeStepBound};
 use crate::operators::LaplacianScheme;
 
 impl Case {
@@ -52,10 +53,15 @@ impl Case {
                     time.end
                 ),
             };
-            let limit = if self.geometry.is_flow() {
-                format!(", speed limit {} u_ref", Num(time.speed_limit_over_u_ref))
-            } else {
-                String::new()
+            let u_ref = TimeStepBound::of_case(self).map_or(0.0, |bound| bound.u_ref);
+            let limit = match self.geometry.is_flow() {
+                true if u_ref > 0.0 => format!(
+                    ", speed limit {} u_ref = {} m/s",
+                    Num(time.speed_limit_over_u_ref),
+                    significant(time.speed_limit_over_u_ref * u_ref)
+                ),
+                true => ", no speed limit (u_ref = 0)".to_string(),
+                false => String::new(),
             };
             lines.push(format!(
                 "time: {mode}, dt_max = {} s, courant = {}{limit}",

@@ -100,7 +100,7 @@ pub fn largest_gravity(gravity: &Gravity, end: f64) -> f64 {
 
 /// `x` to 4 significant digits, trailing zeros dropped; exponent notation outside
 /// `[1e-3, 1e6)`.
-fn significant(x: f64) -> String {
+pub fn significant(x: f64) -> String {
     let magnitude = x.abs();
     if x == 0.0 || !x.is_finite() {
         return format!("{x}");

@@ -26,8 +26,8 @@ use super::elliptical_drop::{DropFigures, DropRecorder};
 use super::flow_meter::{peak_memory, PeakMemory, RunLimits, StepMeter, StepTiming};
 use super::flow_probes::{probe_statistics, write_probe_csv, ProbeSeries, ProbeStatistics};
 use super::step_failure::{
-    escaped, failure_at_step_end, injected_failure, speed_failure, with_probes_until_failure,
-    InjectedFailure, Recorded, SpeedLimit, StepEnd,
+    escaped, failure_at_step_end, injected_failure, largest_speed, speed_failure,
+    with_probes_until_failure, InjectedFailure, Recorded, SpeedLimit, StepEnd,
 };
 use crate::boundary::{OpenBoundaries, ParticleLedger};
 use crate::case::{Case, ProbeSampling};
@@ -314,11 +314,7 @@ pub fn run(
         }
         meter.begin(phases);
         let (t, step) = (state.t, state.step + 1);
-        let max_speed = domain.max(
-            (0..particles.n_owned)
-                .map(|i| particles.velocity[i].norm())
-                .fold(0.0, f64::max),
-        );
+        let max_speed = largest_speed(&domain, &particles);
         state.max_speed = state.max_speed.max(max_speed);
         let courant_dt = projection.model.time_step(max_speed);
         let dt = courant_dt.min(time.end - t);
@@ -337,6 +333,7 @@ pub fn run(
         } else {
             Ok(projection.step(comm, &mut particles, &mut domain, t, dt, phases))
         };
+        let stopped_before_the_step = report.is_err();
         state.step = step;
         let failure = match report {
             Err(collapse) => Some(collapse),
@@ -381,19 +378,29 @@ pub fn run(
             Ok(Err(StepFailure::Petsc(error))) => Some(error.to_string()),
             Ok(Err(StepFailure::NonFinite(what) | StepFailure::OutranHalo(what))) => Some(what),
         };
-        let end = StepEnd {
+        let mut end = StepEnd {
             out_dir,
             step,
-            time: t + dt,
+            time: if stopped_before_the_step { t } else { t + dt },
             rank: comm.rank(),
         };
-        if let Some(stop) = failure_at_step_end(
+        let mut stop = failure_at_step_end(
             &domain,
             failure.as_deref(),
             &end,
             &particles,
             controls.peer_patience,
-        ) {
+        );
+        // the last step's speeds, which no next step checks (every rank comes here)
+        if stop.is_none() && reaches_the_end(t + dt, time.end) {
+            let max_speed = largest_speed(&domain, &particles);
+            state.max_speed = state.max_speed.max(max_speed);
+            let runaway = speed_limit.and_then(|limit| limit.exceeded_by(max_speed));
+            end.time = t + dt;
+            let patience = controls.peer_patience;
+            stop = failure_at_step_end(&domain, runaway.as_deref(), &end, &particles, patience);
+        }
+        if let Some(stop) = stop {
             let rank = comm.rank();
             return Err(with_probes_until_failure(
                 stop,

@@ -3,8 +3,8 @@
 //! same message; a failure on one rank alone, whose peers never come to the check, aborts
 //! the job after `--peer-timeout` ([`Domain::any_failure`]). And the failure a test can
 //! inject on one rank (`CHLMPS_FAIL_AT`). A run stopped so keeps its probe history to the
-//! failure. And two of the blow-ups it stops: a fluid particle through a wall, a time step
-//! collapsed.
+//! failure. And three of the blow-ups it stops: a fluid particle through a wall, a time step
+//! collapsed, a particle past the case's speed limit.
 
 use super::dambreak_front::DamBreakFront;
 use super::elliptical_drop::DropRecorder;
@@ -14,7 +14,7 @@ use crate::boundary::OpenBoundaries;
 use crate::case::Case;
 use crate::domain::Domain;
 use crate::first_rank;
-use crate::geometry::summary::TimeStepBound;
+use crate::geometry::summary::{significant, TimeStepBound};
 use crate::output::dump::write_dump;
 use crate::particles::{ParticleKind, Particles};
 use mpi::topology::SimpleCommunicator;
@@ -61,7 +61,8 @@ pub fn injected_failure(
 pub struct StepEnd<'a> {
     pub out_dir: &'a Path,
     pub step: usize,
-    /// The simulated time at the end of the step.
+    /// The simulated time at the end of the step (at its start for a failure found before
+    /// the step ran: the time of the particles dumped).
     pub time: f64,
     pub rank: i32,
 }
@@ -220,6 +221,33 @@ impl SpeedLimit {
         let over_u_ref = case.time.as_ref()?.speed_limit_over_u_ref;
         (u_ref > 0.0).then_some(SpeedLimit { u_ref, over_u_ref })
     }
+
+    /// The limit in m/s.
+    pub fn speed(&self) -> f64 {
+        self.over_u_ref * self.u_ref
+    }
+
+    /// The blow-up `max_speed` (every rank's largest particle speed) shows against the limit.
+    pub fn exceeded_by(&self, max_speed: f64) -> Option<String> {
+        (max_speed > self.speed()).then(|| {
+            format!(
+                "the largest particle speed, {max_speed:.3e} m/s, is {:.1} times u_ref = {} m/s, \
+                 above time.speed_limit_over_u_ref = {}",
+                max_speed / self.u_ref,
+                significant(self.u_ref),
+                self.over_u_ref
+            )
+        })
+    }
+}
+
+/// The largest speed of every rank's owned particles. Collective.
+pub fn largest_speed(domain: &dyn Domain, particles: &Particles) -> f64 {
+    domain.max(
+        (0..particles.n_owned)
+            .map(|i| particles.velocity[i].norm())
+            .fold(0.0, f64::max),
+    )
 }
 
 /// The two blow-ups a step's largest particle speed `max_speed` (every rank's) shows before
@@ -227,7 +255,10 @@ impl SpeedLimit {
 /// `dt_max`, which means speeds a thousand times the flow's (left alone, dt falls to 1e-25 s
 /// and the run never ends), and a speed above the case's limit, a runaway the Courant step
 /// would follow down at ever greater cost and an ever less physical pressure (a §4.4 jet
-/// reached 712 U, its dt cut 70-fold, the pressure at D 10^7 Pa, and finished).
+/// reached 712 U, its dt cut 70-fold, the pressure at D 10^7 Pa, and finished). The limit
+/// catches only runs that have plainly run away: in a jet without gravity the steady flow is
+/// nowhere faster than U, the §4.4 runs at 2.5 mm stay below 5 U, and at 10 mm single
+/// particles thrown off reach 15-35 U in some of the README's variants (their fastest).
 pub fn speed_failure(
     max_speed: f64,
     courant_dt: f64,
@@ -240,16 +271,7 @@ pub fn speed_failure(
              dt_max: the largest particle speed is {max_speed:.3e} m/s"
         ));
     }
-    let limit = limit?;
-    (max_speed > limit.over_u_ref * limit.u_ref).then(|| {
-        format!(
-            "the largest particle speed, {max_speed:.3e} m/s, is {:.1} times u_ref = {} m/s, \
-             above time.speed_limit_over_u_ref = {}",
-            max_speed / limit.u_ref,
-            limit.u_ref,
-            limit.over_u_ref
-        )
-    })
+    limit?.exceeded_by(max_speed)
 }
 
 /// The first owned fluid particle that left through a wall, and the wall.
