@@ -270,12 +270,13 @@ fn a_blown_up_run_stops_every_rank_with_a_dump() {
 /// steps.
 #[test]
 fn a_collapsing_time_step_stops_the_run_as_a_blow_up() {
-    let path = common::repo_root().join("cases").join("jet-coarse.toml");
-    let text = std::fs::read_to_string(path).expect("read case");
-    let edited = text
-        .replace("dt_max = 2e-4", "dt_max = 1.0")
-        .replace("courant = 0.2", "courant = 0.01");
-    assert!(edited.contains("dt_max = 1.0") && edited.contains("courant = 0.01"));
+    let edited = common::edited_case(
+        "jet-coarse.toml",
+        &[
+            ("dt_max = 2e-4", "dt_max = 1.0"),
+            ("courant = 0.2", "courant = 0.01"),
+        ],
+    );
     let (finished, out) = run_to_failure("dt-collapse", &edited);
     assert!(
         finished.stderr.contains("step 1,")
@@ -294,13 +295,13 @@ fn a_collapsing_time_step_stops_the_run_as_a_blow_up() {
 /// limit of 0.5 U.
 #[test]
 fn a_particle_past_the_speed_limit_stops_the_run_as_a_blow_up() {
-    let path = common::repo_root().join("cases").join("jet-coarse.toml");
-    let text = std::fs::read_to_string(path).expect("read case");
-    let edited = text.replace(
-        "courant = 0.2",
-        "courant = 0.2\nspeed_limit_over_u_ref = 0.5",
+    let edited = common::edited_case(
+        "jet-coarse.toml",
+        &[(
+            "courant = 0.2",
+            "courant = 0.2\nspeed_limit_over_u_ref = 0.5",
+        )],
     );
-    assert!(edited.contains("speed_limit_over_u_ref = 0.5"));
     let (finished, out) = run_to_failure("speed-limit", &edited);
     assert!(
         finished.stderr.contains("step 1,")
@@ -320,10 +321,10 @@ fn a_particle_past_the_speed_limit_stops_the_run_as_a_blow_up() {
 /// a limit of 1e-3 u_ref = 2.4e-3 m/s.
 #[test]
 fn a_particle_past_the_speed_limit_after_the_last_step_stops_the_run() {
-    let path = common::repo_root().join("cases").join("dambreak.toml");
-    let text = std::fs::read_to_string(path).expect("read case");
-    let edited = text.replace("end = 0.3 ", "end = 1e-3\nspeed_limit_over_u_ref = 1e-3 ");
-    assert!(edited.contains("speed_limit_over_u_ref = 1e-3"));
+    let edited = common::edited_case(
+        "dambreak.toml",
+        &[("end = 0.3 ", "end = 1e-3\nspeed_limit_over_u_ref = 1e-3 ")],
+    );
     let (finished, out) = run_to_failure("speed-limit-last-step", &edited);
     assert!(
         finished

@@ -334,11 +334,12 @@ pub struct TimeControl {
     #[serde(default = "default_courant")]
     pub courant: f64,
     /// Flow runs: a step that starts (or a run that ends) with a particle faster than this
-    /// multiple of the case's reference speed u_ref (the jet's U, sqrt(2 g_max h) for a tank or dam break, A0 R for
-    /// the drop; `chlmps check` prints it) stops the run as a blow-up, > 0. Default: 50, far
-    /// above any speed of these flows (the fastest run of the README's tables that it leaves
-    /// alone reaches 35 U), far below a runaway's (a §4.4 jet with its collisions at 0.6 d0
-    /// reached 712 U, its time step cut 70-fold, its pressure at D 10^7 Pa).
+    /// multiple of the case's reference speed u_ref (the jet's U, sqrt(2 g_max h) for a tank
+    /// or dam break, A0 R for the drop; `chlmps check` prints it) stops the run as a
+    /// blow-up; > 0. Default: 50, far above any speed of these flows (the fastest run of the
+    /// README's tables that it leaves alone reaches 35 U), far below a runaway's (a §4.4 jet
+    /// with its collisions at 0.6 d0 reached 712 U, its time step cut 70-fold, its pressure
+    /// at D 10^7 Pa).
     #[serde(default = "default_speed_limit_over_u_ref")]
     pub speed_limit_over_u_ref: f64,
     /// Transient or steady. Default: `"transient"`.

@@ -9,7 +9,7 @@ use super::schema::{
     Case, DisorderDirection, DisorderDistribution, DummyPressure, GradientScheme,
     LaplacianNormalisation, TimeMode, WallSurface,
 };
-use crate::geometry::summary::{significant, TimeStepBound};
+use crate::geometry::summary::{significant, SpeedLimit};
 use crate::operators::LaplacianScheme;
 
 impl Case {
@@ -53,15 +53,14 @@ impl Case {
                     time.end
                 ),
             };
-            let u_ref = TimeStepBound::of_case(self).map_or(0.0, |bound| bound.u_ref);
-            let limit = match self.geometry.is_flow() {
-                true if u_ref > 0.0 => format!(
+            let limit = match (self.geometry.is_flow(), SpeedLimit::of_case(self)) {
+                (true, Some(limit)) => format!(
                     ", speed limit {} u_ref = {} m/s",
-                    Num(time.speed_limit_over_u_ref),
-                    significant(time.speed_limit_over_u_ref * u_ref)
+                    Num(limit.over_u_ref),
+                    significant(limit.speed())
                 ),
-                true => ", no speed limit (u_ref = 0)".to_string(),
-                false => String::new(),
+                (true, None) => ", no speed limit (u_ref = 0)".to_string(),
+                (false, _) => String::new(),
             };
             lines.push(format!(
                 "time: {mode}, dt_max = {} s, courant = {}{limit}",

@@ -83,6 +83,40 @@ impl TimeStepBound {
     }
 }
 
+/// `time.speed_limit_over_u_ref` times the case's reference speed u_ref
+/// ([`TimeStepBound::of_case`]); `None` without one (u_ref = 0: a tank without gravity).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpeedLimit {
+    pub u_ref: f64,
+    pub over_u_ref: f64,
+}
+
+impl SpeedLimit {
+    pub fn of_case(case: &Case) -> Option<SpeedLimit> {
+        let u_ref = TimeStepBound::of_case(case)?.u_ref;
+        let over_u_ref = case.time.as_ref()?.speed_limit_over_u_ref;
+        (u_ref > 0.0).then_some(SpeedLimit { u_ref, over_u_ref })
+    }
+
+    /// The limit in m/s.
+    pub fn speed(&self) -> f64 {
+        self.over_u_ref * self.u_ref
+    }
+
+    /// The blow-up `max_speed` (every rank's largest particle speed) shows against the limit.
+    pub fn exceeded_by(&self, max_speed: f64) -> Option<String> {
+        (max_speed > self.speed()).then(|| {
+            format!(
+                "the largest particle speed, {max_speed:.3e} m/s, is {:.1} times u_ref = {} m/s, \
+                 above time.speed_limit_over_u_ref = {}",
+                max_speed / self.u_ref,
+                significant(self.u_ref),
+                self.over_u_ref
+            )
+        })
+    }
+}
+
 /// An upper bound of `|g_d(t)|` (m/s^2) for `0 <= t <= end`: `g` (constant),
 /// `g (2 + |delta|)` (eq. 27), `g (2 + |delta| exp(max(epsilon, 0) pi end/T))` (eq. 29, the
 /// envelope at the end), 0 (none).

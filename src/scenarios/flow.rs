@@ -27,7 +27,7 @@ use super::flow_meter::{peak_memory, PeakMemory, RunLimits, StepMeter, StepTimin
 use super::flow_probes::{probe_statistics, write_probe_csv, ProbeSeries, ProbeStatistics};
 use super::step_failure::{
     escaped, failure_at_step_end, injected_failure, largest_speed, speed_failure,
-    with_probes_until_failure, InjectedFailure, Recorded, SpeedLimit, StepEnd,
+    with_probes_until_failure, InjectedFailure, Recorded, StepEnd,
 };
 use crate::boundary::{OpenBoundaries, ParticleLedger};
 use crate::case::{Case, ProbeSampling};
@@ -37,6 +37,7 @@ use crate::domain::{AxisRule, Domain, DomainReport, MpiDomain, SavedLayout, Star
 use crate::first_rank;
 use crate::fluid::{FluidModel, ProjectionStep, StepFailure};
 use crate::geometry::build_on_first_rank;
+use crate::geometry::summary::SpeedLimit;
 use crate::output::dump::{write_dump, write_particles_csv};
 use crate::output::probes::sample;
 use crate::output::progress::{Progress, StepFigures};
@@ -378,7 +379,7 @@ pub fn run(
             Ok(Err(StepFailure::Petsc(error))) => Some(error.to_string()),
             Ok(Err(StepFailure::NonFinite(what) | StepFailure::OutranHalo(what))) => Some(what),
         };
-        let mut end = StepEnd {
+        let end = StepEnd {
             out_dir,
             step,
             time: if stopped_before_the_step { t } else { t + dt },
@@ -396,7 +397,6 @@ pub fn run(
             let max_speed = largest_speed(&domain, &particles);
             state.max_speed = state.max_speed.max(max_speed);
             let runaway = speed_limit.and_then(|limit| limit.exceeded_by(max_speed));
-            end.time = t + dt;
             let patience = controls.peer_patience;
             stop = failure_at_step_end(&domain, runaway.as_deref(), &end, &particles, patience);
         }

@@ -14,7 +14,7 @@ use crate::boundary::OpenBoundaries;
 use crate::case::Case;
 use crate::domain::Domain;
 use crate::first_rank;
-use crate::geometry::summary::{significant, TimeStepBound};
+use crate::geometry::summary::SpeedLimit;
 use crate::output::dump::write_dump;
 use crate::particles::{ParticleKind, Particles};
 use mpi::topology::SimpleCommunicator;
@@ -207,40 +207,6 @@ pub fn with_probes_until_failure(
 /// 25 m/s in a tank whose water moves at centimetres per second).
 pub const DT_COLLAPSE_FRACTION: f64 = 1e-3;
 
-/// `time.speed_limit_over_u_ref` times the case's reference speed u_ref
-/// ([`TimeStepBound::of_case`]); `None` without one (u_ref = 0: a tank without gravity).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SpeedLimit {
-    pub u_ref: f64,
-    pub over_u_ref: f64,
-}
-
-impl SpeedLimit {
-    pub fn of_case(case: &Case) -> Option<SpeedLimit> {
-        let u_ref = TimeStepBound::of_case(case)?.u_ref;
-        let over_u_ref = case.time.as_ref()?.speed_limit_over_u_ref;
-        (u_ref > 0.0).then_some(SpeedLimit { u_ref, over_u_ref })
-    }
-
-    /// The limit in m/s.
-    pub fn speed(&self) -> f64 {
-        self.over_u_ref * self.u_ref
-    }
-
-    /// The blow-up `max_speed` (every rank's largest particle speed) shows against the limit.
-    pub fn exceeded_by(&self, max_speed: f64) -> Option<String> {
-        (max_speed > self.speed()).then(|| {
-            format!(
-                "the largest particle speed, {max_speed:.3e} m/s, is {:.1} times u_ref = {} m/s, \
-                 above time.speed_limit_over_u_ref = {}",
-                max_speed / self.u_ref,
-                significant(self.u_ref),
-                self.over_u_ref
-            )
-        })
-    }
-}
-
 /// The largest speed of every rank's owned particles. Collective.
 pub fn largest_speed(domain: &dyn Domain, particles: &Particles) -> f64 {
     domain.max(
@@ -300,7 +266,8 @@ pub fn escaped(
 
 #[cfg(test)]
 mod tests {
-    use super::{speed_failure, SpeedLimit};
+    use super::speed_failure;
+    use crate::geometry::summary::SpeedLimit;
 
     #[test]
     fn speeds_stop_a_run_past_the_limit_or_with_a_collapsed_step() {
