@@ -215,15 +215,22 @@ fn assert_dumped_without_summary(out: &std::path::Path, ranks: usize) {
 }
 
 fn run_to_failure(name: &str, text: &str) -> (common::Finished, std::path::PathBuf) {
+    run_to_failure_with(name, text, &[])
+}
+
+/// As `run_to_failure`, with `extra` appended to the command line.
+fn run_to_failure_with(
+    name: &str,
+    text: &str,
+    extra: &[&str],
+) -> (common::Finished, std::path::PathBuf) {
     let dir = scratch_dir(name);
     let case = write_case(&dir, "case.toml", text);
     let out = dir.join("out");
     let out_str = out.display().to_string();
-    let finished = common::mpirun(
-        2,
-        &["run", &case, "--out", &out_str, "--quiet"],
-        Duration::from_secs(300),
-    );
+    let mut args = vec!["run", &case, "--out", &out_str, "--quiet"];
+    args.extend_from_slice(extra);
+    let finished = common::mpirun(2, &args, Duration::from_secs(300));
     assert!(!finished.timed_out, "{}", finished.describe());
     assert_eq!(finished.code, Some(4), "{}", finished.describe());
     assert!(finished.stderr.contains("step "), "{}", finished.describe());
@@ -326,6 +333,27 @@ fn a_particle_past_the_speed_limit_after_the_last_step_stops_the_run() {
         &[("end = 0.3 ", "end = 1e-3\nspeed_limit_over_u_ref = 1e-3 ")],
     );
     let (finished, out) = run_to_failure("speed-limit-last-step", &edited);
+    assert!(
+        finished
+            .stderr
+            .contains("step 1, t = 1.000000e-3 s: the largest particle speed")
+            && finished.stderr.contains("times u_ref = 2.394 m/s, above"),
+        "{}",
+        finished.describe()
+    );
+    assert_dumped_without_summary(&out, 2);
+}
+
+/// So does one past it after the step that `--max-steps` makes the last: the same dam break
+/// run to 0.3 s (dt_max 1e-3 s, so its first step is of 1 ms too) but stopped after step 1.
+#[test]
+fn a_particle_past_the_speed_limit_after_the_step_limit_stops_the_run() {
+    let edited = common::edited_case(
+        "dambreak.toml",
+        &[("end = 0.3 ", "end = 0.3\nspeed_limit_over_u_ref = 1e-3 ")],
+    );
+    let (finished, out) =
+        run_to_failure_with("speed-limit-step-limit", &edited, &["--max-steps", "1"]);
     assert!(
         finished
             .stderr

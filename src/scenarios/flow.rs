@@ -10,7 +10,7 @@
 //!
 //! Jets: after every step (and after the probes have read it) the inflow releases and
 //! creates its rows and the outflow removes the fluid past the plate's ends
-//! ([`crate::boundary`]); the summary reports the particle count ([`ParticleLedger`]).
+//! ([`crate::boundary`]); the summary reports the particle count ([`crate::boundary::ParticleLedger`]).
 //!
 //! Outputs between steps (after the probes, before the open boundaries, so that the step's
 //! free-surface flags still match the particles): snapshots every `output.interval` and at
@@ -21,19 +21,20 @@
 //! break's front series and an elliptical drop's exact-solution comparison are in it, as the
 //! probe series are.
 
-use super::dambreak_front::{DamBreakFigures, DamBreakFront};
-use super::elliptical_drop::{DropFigures, DropRecorder};
-use super::flow_meter::{peak_memory, PeakMemory, RunLimits, StepMeter, StepTiming};
-use super::flow_probes::{probe_statistics, write_probe_csv, ProbeSeries, ProbeStatistics};
+use super::dambreak_front::DamBreakFront;
+use super::elliptical_drop::DropRecorder;
+use super::flow_meter::{peak_memory, RunLimits, StepMeter};
+use super::flow_probes::{probe_statistics, write_probe_csv, ProbeSeries};
+pub use super::flow_result::{FlowFailure, FlowResult};
 use super::step_failure::{
     escaped, failure_at_step_end, injected_failure, largest_speed, speed_failure,
     with_probes_until_failure, InjectedFailure, Recorded, StepEnd,
 };
-use crate::boundary::{OpenBoundaries, ParticleLedger};
+use crate::boundary::OpenBoundaries;
 use crate::case::{Case, ProbeSampling};
 use crate::checkpoint::signals::StopRequest;
 use crate::checkpoint::{self, CaseIdentity, Checkpoint, FlowState};
-use crate::domain::{AxisRule, Domain, DomainReport, MpiDomain, SavedLayout, Start};
+use crate::domain::{AxisRule, Domain, MpiDomain, SavedLayout, Start};
 use crate::first_rank;
 use crate::fluid::{FluidModel, ProjectionStep, StepFailure};
 use crate::geometry::build_on_first_rank;
@@ -46,68 +47,8 @@ use crate::particles::{ParticleKind, Particles};
 use crate::timing::PhaseTimes;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
-use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
-
-/// Why a flow run stopped early.
-#[derive(Debug)]
-pub enum FlowFailure {
-    /// Bad set-up (e.g. the geometry cannot be built).
-    Input(String),
-    /// Blow-up or a diverged solve: step, time, reason, and where the dump went.
-    Diverged(String),
-    Petsc(crate::petsc::Error),
-    Io(String),
-}
-
-/// What a flow run found.
-#[derive(Clone, Debug, Serialize)]
-pub struct FlowResult {
-    pub scheme: String,
-    pub particles: usize,
-    /// Fluid particles at the end (a jet starts with none).
-    pub fluid_particles: usize,
-    pub steps: usize,
-    pub simulated_time: f64,
-    pub max_speed: f64,
-    pub probes: Vec<ProbeStatistics>,
-    pub corrective_fallbacks: usize,
-    pub gradient_fallbacks: usize,
-    /// PPE rows (particle-steps) whose HS source read the MPS divergence where the corrected
-    /// one was asked for (`hs_divergence = "corrected-velocity"`); 0 with the PND rate.
-    pub divergence_fallbacks: usize,
-    /// Particle shifting: particle-steps whose shift hit the per-step limit, and the largest
-    /// shift of the run over d0 (both 0 without `[scheme.shifting]`).
-    pub shifts_limited: usize,
-    pub max_shift_over_d0: f64,
-    /// Whether every fluid particle stayed inside the tank, or above a jet's plate (checked
-    /// every step).
-    pub all_inside: bool,
-    /// Jets: particles created by the inflow and removed by the outflow.
-    pub open_boundaries: Option<ParticleLedger>,
-    /// The decomposition: particles per rank, balancing, time in migration and halo.
-    pub domain: DomainReport,
-    /// The checkpoint this run started from, and its step (`None`: from t = 0).
-    pub restarted_from: Option<String>,
-    pub restart_step: Option<usize>,
-    /// The signal that stopped the run early (`None`: it reached its end).
-    pub interrupted_by: Option<String>,
-    /// The last checkpoint written, if any, and its step.
-    pub checkpoint: Option<String>,
-    pub checkpoint_step: Option<usize>,
-    /// Snapshots written (PVD entries, restarts included).
-    pub snapshots: usize,
-    /// Whether `--max-steps` stopped the run before `time.end`.
-    pub stopped_at_step_limit: bool,
-    /// The last steps timed, and the peak memory ([`super::flow_meter`]).
-    pub step_timing: StepTiming,
-    pub peak_memory: PeakMemory,
-    /// Dam breaks: the front and column height against Martin & Moyce (1952).
-    pub dam_break: Option<DamBreakFigures>,
-    /// Elliptical drops: the semi-axes and pressure against the exact solution.
-    pub elliptical_drop: Option<DropFigures>,
-}
 
 /// How a flow run starts and stops: from a checkpoint or from t = 0, the signal flag, and a
 /// step limit.
@@ -392,8 +333,11 @@ pub fn run(
             &particles,
             controls.peer_patience,
         );
-        // the last step's speeds, which no next step checks (every rank comes here)
-        if stop.is_none() && reaches_the_end(t + dt, time.end) {
+        // the last step's speeds, which no next step checks (every rank comes here), whether
+        // the run ends at time.end or at --max-steps
+        let last_step = reaches_the_end(t + dt, time.end)
+            || controls.limits.max_steps.is_some_and(|max| step >= max);
+        if stop.is_none() && last_step {
             let max_speed = largest_speed(&domain, &particles);
             state.max_speed = state.max_speed.max(max_speed);
             let runaway = speed_limit.and_then(|limit| limit.exceeded_by(max_speed));

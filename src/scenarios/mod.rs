@@ -6,6 +6,7 @@ pub mod elliptical_drop;
 pub mod flow;
 pub mod flow_meter;
 pub mod flow_probes;
+pub mod flow_result;
 pub mod grid_poisson;
 pub mod step_failure;
 
