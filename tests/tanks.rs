@@ -253,6 +253,7 @@ fn a_blown_up_run_stops_every_rank_with_a_dump() {
     assert!(
         [
             "left through",
+            "went over the tank's",
             "non-finite",
             "time step (eq. 28) fell",
             "past the halo's bound"
@@ -362,6 +363,43 @@ fn a_particle_past_the_speed_limit_after_the_step_limit_stops_the_run() {
         "{}",
         finished.describe()
     );
+    assert_dumped_without_summary(&out, 2);
+}
+
+/// Water that goes over a side wall's top (the tank is open above) stops the run with a
+/// message that says so and names the field to raise, not as a leak through the wall: a
+/// dam break of a column 0.1 m wide and 0.2 m high in a tank 0.2 m long whose walls are as
+/// high as the column (`tank_height`'s default), where the surge runs up the right wall,
+/// splashes back across and over the left one at about 0.24 s.
+#[test]
+fn water_over_a_side_wall_is_named_as_going_over_it() {
+    let text = "[case]\nname = \"overtop\"\n\n[geometry]\nkind = \"dam-break\"\n\
+                column_width = 0.1\ncolumn_height = 0.2\ntank_length = 0.2\n\n[physics]\n\
+                density = 1000.0\nkinematic_viscosity = 1e-6\n\
+                gravity = { kind = \"constant\", g = 9.81 }\n\n[particles]\nd0 = 0.01\n\n\
+                [scheme]\nlaplacian = \"chl\"\nsurface_neighbour_ratio = 0.85\n\
+                laplacian_normalisation = \"lattice\"\n\n[scheme.shifting]\n\
+                speed_floor = 0.1\n\n[scheme.collision]\n\n[time]\nend = 0.6\n\
+                dt_max = 1e-3\n\n[output]\nsnapshots = false\n";
+    let (finished, out) = run_to_failure("overtopped", text);
+    let reason = finished
+        .stderr
+        .lines()
+        .find(|line| line.contains("went over the tank's"))
+        .unwrap_or_else(|| panic!("no overtopping named: {}", finished.describe()));
+    assert!(
+        reason.contains("above its top at y = 0.2 m")
+            && reason.contains("raise geometry.tank_height"),
+        "{reason}"
+    );
+    let y: f64 = reason
+        .split("), above")
+        .next()
+        .and_then(|rest| rest.rsplit(", ").next())
+        .and_then(|rest| rest.split(')').next())
+        .and_then(|number| number.parse().ok())
+        .unwrap_or_else(|| panic!("no position in {reason}"));
+    assert!(y > 0.2, "{reason}");
     assert_dumped_without_summary(&out, 2);
 }
 

@@ -2,8 +2,9 @@
 //! from eq. 28, projection steps, probes, the jets' open boundaries, blow-up checks, progress.
 //!
 //! A run stops with [`FlowFailure`] (and a state dump) when a position, velocity or pressure
-//! becomes NaN or infinite, when a fluid particle leaves through a wall (a tank's: further
-//! than d0/2 beyond the inner box, i.e. past the first wall layer's centres; a jet's plate:
+//! becomes NaN or infinite, when a fluid particle leaves through a wall or over a side
+//! wall's top (a tank's: further than d0/2 beyond the inner box, i.e. past the first wall
+//! layer's centres, named as over the wall above its height; a jet's plate:
 //! below its wall row's centres within its span,
 //! [`crate::boundary::Outflow::through_plate`]), or when the
 //! pressure solve diverges.
@@ -308,13 +309,7 @@ pub fn run(
                         particles.global_id[i]
                     ))
                 } else {
-                    escaped(case, open.as_ref(), &particles, d0).map(|(i, wall)| {
-                        let r = particles.position[i];
-                        format!(
-                            "fluid particle {} left through {wall} at ({:.4}, {:.4})",
-                            particles.global_id[i], r.x, r.y
-                        )
-                    })
+                    escaped(case, open.as_ref(), &particles, d0).map(|(_, message)| message)
                 }
             }
             Ok(Err(StepFailure::Petsc(error))) => Some(error.to_string()),

@@ -240,28 +240,65 @@ pub fn speed_failure(
     limit?.exceeded_by(max_speed)
 }
 
-/// The first owned fluid particle that left through a wall, and the wall.
+/// The first owned fluid particle that left the domain, and the message that says how:
+/// through a jet's plate, through a tank's floor or side wall, or over a side wall's top
+/// (`geometry`'s wall height), which the tank's walls cannot stop: the message says so and
+/// names the field to raise.
 pub fn escaped(
     case: &Case,
     open: Option<&OpenBoundaries>,
     particles: &Particles,
     d0: f64,
-) -> Option<(usize, &'static str)> {
+) -> Option<(usize, String)> {
+    let id = |i: usize| particles.global_id[i];
+    let at = |i: usize| {
+        let r = particles.position[i];
+        format!("({:.4}, {:.4})", r.x, r.y)
+    };
     if let Some(open) = open {
-        return open
-            .outflow
-            .through_plate(particles)
-            .map(|i| (i, "the plate"));
+        let i = open.outflow.through_plate(particles)?;
+        let message = format!(
+            "fluid particle {} left through the plate at {}",
+            id(i),
+            at(i)
+        );
+        return Some((i, message));
     }
     let tank = case.geometry.as_tank()?;
     let margin = 0.5 * d0;
-    (0..particles.n_owned)
-        .find(|&i| {
-            let r = particles.position[i];
-            particles.kind[i] == ParticleKind::Fluid
-                && (r.x < -margin || r.x > tank.length + margin || r.y < -margin)
-        })
-        .map(|i| (i, "a wall of the tank"))
+    let i = (0..particles.n_owned).find(|&i| {
+        let r = particles.position[i];
+        particles.kind[i] == ParticleKind::Fluid
+            && (r.x < -margin || r.x > tank.length + margin || r.y < -margin)
+    })?;
+    let r = particles.position[i];
+    let side = if r.x < -margin { "left" } else { "right" };
+    let message = if r.y < -margin {
+        format!(
+            "fluid particle {} left through the floor of the tank at {}",
+            id(i),
+            at(i)
+        )
+    } else if r.y > tank.height {
+        let field = match case.geometry {
+            crate::case::Geometry::DamBreak(_) => "geometry.tank_height",
+            _ => "geometry.height",
+        };
+        format!(
+            "fluid particle {} went over the tank's {side} wall at {}, above its top at \
+             y = {} m (the tank is open above: raise {field} to keep the water in)",
+            id(i),
+            at(i),
+            tank.height
+        )
+    } else {
+        format!(
+            "fluid particle {} left through the {side} wall of the tank at {}",
+            id(i),
+            at(i)
+        )
+    };
+    Some((i, message))
 }
 
 #[cfg(test)]
