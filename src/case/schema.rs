@@ -448,6 +448,14 @@ pub enum ProbeSampling {
     LinearFit,
 }
 
+/// `[x, y]`: exactly two numbers. (`[f64; 2]`'s own deserializer, through toml's array,
+/// refuses one number but takes the first two of three and drops the rest.)
+fn two_numbers<'de, D: serde::Deserializer<'de>>(deserializer: D) -> Result<[f64; 2], D::Error> {
+    let numbers = Vec::<f64>::deserialize(deserializer)?;
+    <[f64; 2]>::try_from(numbers.as_slice())
+        .map_err(|_| serde::de::Error::invalid_length(numbers.len(), &"an array of length 2"))
+}
+
 /// `[[probes]]`: a point recorded every `output.probe_interval`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -455,6 +463,7 @@ pub struct Probe {
     /// Unique name (letters, digits, `-`, `_`, `.`). Required.
     pub name: String,
     /// `[x, y]` (m), inside the geometry's bounding box. Required.
+    #[serde(deserialize_with = "two_numbers")]
     pub position: [f64; 2],
     /// What to record. Required.
     pub quantity: ProbeQuantity,

@@ -114,6 +114,10 @@ fn wrong_type() {
         message(&with_line(24, "position = [0.3]")),
         "cases/x.toml:24:12: probes[1].position: invalid length 1, expected an array of length 2"
     );
+    assert_eq!(
+        message(&with_line(24, "position = [0.3, 0.0, 0.1]")),
+        "cases/x.toml:24:12: probes[1].position: invalid length 3, expected an array of length 2"
+    );
     let gravity = "[physics]\ngravity = { kind = \"sinusoidal\", delta = \"big\", period = 0.01 }";
     let text = message(&format!("{BASE}{gravity}\n"));
     assert_eq!(
