@@ -289,3 +289,36 @@ fn diffusion_runs_plot_as_rmse_against_l_over_d() {
     );
     assert_eq!(finished.code, Some(2), "{}", finished.describe());
 }
+
+/// A dam break with a probe draws its probes.png as the other flow cases do (one 1000 x 420
+/// panel); cases/dambreak.toml itself, without probes, draws none and says nothing about it.
+#[test]
+fn a_dam_break_plots_its_probes_and_one_without_probes_plots_nothing() {
+    let dir = scratch_dir("plots-dam-break");
+    let probe = "[[probes]]\nname = \"wall\"\nposition = [0.584, 0.01]\nquantity = \"pressure\"\n\
+                 sampling = \"nearest-wall\"\n\n[output]";
+    let with_probe = common::edited_case("dambreak.toml", &[("[output]", probe)]);
+    for (name, text) in [
+        ("with-probe", with_probe),
+        ("without", common::edited_case("dambreak.toml", &[])),
+    ] {
+        let case = write_case(&dir, &format!("{name}.toml"), &text);
+        let out = dir.join(name);
+        let out_arg = out.display().to_string();
+        let args = ["run", &case, "--out", &out_arg, "--max-steps", "5"];
+        let finished = mpirun_with_env(2, &[], &args, LIMIT);
+        assert_eq!(finished.code, Some(0), "{}", finished.describe());
+        assert!(out.join("probes.csv").exists(), "{name}");
+        assert!(
+            !finished.stderr.contains("warning"),
+            "{name}: {}",
+            finished.describe()
+        );
+        if name == "with-probe" {
+            let (width, height, _) = decode(&out.join("probes.png"));
+            assert_eq!((width, height), (1000, 420));
+        } else {
+            assert!(!out.join("probes.png").exists(), "no probe, no plot");
+        }
+    }
+}

@@ -218,10 +218,15 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
     if rank0 {
         let mut summary = summary;
         summary.wall_time_total = started.elapsed().as_secs_f64();
-        let with_plot = matches!(
-            case.geometry,
-            Geometry::Tank(_) | Geometry::Jet(_) | Geometry::EllipticalDrop(_)
-        );
+        // the flow cases' probes.png, when they have probes to draw
+        let with_plot = !case.probes.is_empty()
+            && matches!(
+                case.geometry,
+                Geometry::Tank(_)
+                    | Geometry::Jet(_)
+                    | Geometry::DamBreak(_)
+                    | Geometry::EllipticalDrop(_)
+            );
         let plot = output_dir::finish(&out_dir, &summary, with_plot)?;
         if !args.quiet {
             if let Some(plot) = plot {
