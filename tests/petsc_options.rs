@@ -346,3 +346,43 @@ fn help_prints_petscs_help_and_does_not_run_the_case() {
     );
     assert!(!out.exists(), "{} was created", out.display());
 }
+
+const SYMMETRIC_WARNING: &str = "warning: -ppe_ksp_type cg assumes a symmetric matrix";
+
+/// A Krylov method that assumes a symmetric matrix, chosen for a case whose pressure matrix
+/// is not (CHL), runs with one warning from rank 0 that says why it is wrong and what is
+/// right; a method fit for it, or CG on a symmetric matrix, gets no such warning.
+#[test]
+fn a_symmetric_method_on_a_non_symmetric_matrix_is_warned_about() {
+    let (finished, _) = run_with(
+        "options-cg-on-chl",
+        "cases/jet-coarse.toml",
+        &["--max-steps", "1", "-ppe_ksp_type", "cg"],
+    );
+    ended_cleanly(&finished, 0);
+    let warning = one_line(&finished, SYMMETRIC_WARNING);
+    assert!(
+        warning.contains("is not") && warning.contains("BiCGStab (bcgs)"),
+        "{warning}"
+    );
+    for (tag, case, extra) in [
+        (
+            "options-bcgs-on-chl",
+            "cases/jet-coarse.toml",
+            ["--max-steps", "1", "-ppe_ksp_type", "bcgs"],
+        ),
+        (
+            "options-cg-on-poisson",
+            "cases/poisson.toml",
+            ["-ppe_ksp_type", "cg", "-ppe_ksp_rtol", "1e-8"],
+        ),
+    ] {
+        let (finished, _) = run_with(tag, case, &extra);
+        ended_cleanly(&finished, 0);
+        assert!(
+            !finished.stderr.contains("assumes a symmetric matrix"),
+            "{tag}: {}",
+            finished.describe()
+        );
+    }
+}

@@ -147,10 +147,15 @@ fn run(world: &SimpleCommunicator, args: &RunArgs, petsc_cli: &[String]) -> Resu
     // rejects leave the output directory as it was; with -help this prints PETSc's help for
     // them, and the run stops there.
     let help = petsc.has_option("-help")?;
-    drop(
-        Solver::new(world, PPE_PREFIX, &pressure_solver_defaults(&case))
-            .map_err(|e| options_failure(e.into(), &sources))?,
-    );
+    let defaults = pressure_solver_defaults(&case);
+    let solver = Solver::new(world, PPE_PREFIX, &defaults)
+        .map_err(|e| options_failure(e.into(), &sources))?;
+    if let Some(warning) = symmetric_method_on_a_non_symmetric_matrix(&defaults, &solver)? {
+        if rank0 {
+            eprintln!("warning: {warning}");
+        }
+    }
+    drop(solver);
     if help {
         if rank0 {
             crate::say!("-help: PETSc's help printed; the case was not run");
@@ -486,6 +491,34 @@ fn steady_line(steady: &SteadyFigures) -> String {
             steady.jet_arrival_time
         )
     }
+}
+
+/// KSP types that assume a symmetric operator (PETSc's manual pages: CG and its pipelined
+/// and flexible forms, CR, MINRES, SYMMLQ and the trust-region CG variants).
+const SYMMETRIC_ONLY_KSP_TYPES: [&str; 14] = [
+    "cg", "pipecg", "pipecgrr", "groppcg", "fcg", "pipefcg", "cr", "pipecr", "minres", "symmlq",
+    "nash", "stcg", "gltr", "qcg",
+];
+
+/// A warning when the options chose a Krylov method that assumes a symmetric matrix for a
+/// case whose pressure matrix is not symmetric (CHL, or dummies at their wall particle's
+/// pressure): PETSc runs it without complaint, and it may stall or stop at a wrong answer.
+fn symmetric_method_on_a_non_symmetric_matrix(
+    defaults: &crate::petsc::KrylovDefaults,
+    solver: &Solver,
+) -> Result<Option<String>, Failure> {
+    let chosen = solver.ksp_type()?;
+    let symmetric_matrix = defaults.ksp_type == "cg";
+    Ok(
+        (!symmetric_matrix && SYMMETRIC_ONLY_KSP_TYPES.contains(&chosen.as_str())).then(|| {
+            format!(
+                "-{PPE_PREFIX}ksp_type {chosen} assumes a symmetric matrix, and this case's \
+                 pressure matrix is not (CHL's C_i differs from particle to particle, or the \
+                 dummies carry their wall particle's pressure): it may stall or stop at a \
+                 wrong answer; GMRES (the default here) or BiCGStab (bcgs) is right for it"
+            )
+        }),
+    )
 }
 
 fn solver_summary(
