@@ -121,9 +121,9 @@ impl CaseIdentity {
         }
     }
 
-    /// The settings (dotted paths, with both values) in which `self` and `other` differ, at
-    /// most `limit` of them, in sorted order.
-    pub fn differences(&self, other: &CaseIdentity, limit: usize) -> Vec<String> {
+    /// The settings (dotted paths, with both values) in which `self` and `other` differ, in
+    /// sorted order.
+    pub fn differences(&self, other: &CaseIdentity) -> Vec<String> {
         let parse = |text: &str| serde_json::from_str(text).unwrap_or(serde_json::Value::Null);
         let mut found = Vec::new();
         differing_paths(
@@ -132,8 +132,16 @@ impl CaseIdentity {
             &parse(&other.canonical),
             &mut found,
         );
-        found.truncate(limit);
         found
+    }
+}
+
+/// The first `shown` of `differences`, joined by "; ", and how many more there are.
+fn list_of_differences(differences: &[String], shown: usize) -> String {
+    let listed = differences[..differences.len().min(shown)].join("; ");
+    match differences.len().saturating_sub(shown) {
+        0 => listed,
+        more => format!("{listed}; and {more} more"),
     }
 }
 
@@ -282,7 +290,7 @@ pub fn from_bytes(bytes: &[u8], path: &Path, case: &CaseIdentity) -> Result<Chec
         canonical: d.str().map_err(bad)?,
     };
     if written_for.fingerprint != case.fingerprint {
-        let differences = written_for.differences(case, 8).join("; ");
+        let differences = list_of_differences(&written_for.differences(case), 8);
         return Err(format!(
             "{name}: the checkpoint belongs to {written_for}, not to {case}: it differs in \
              {differences} (only time.end, [output], [petsc] and the description may change \
@@ -524,14 +532,22 @@ mod tests {
             "laplacian = \"hl\"",
         );
         let (a, b) = (identity_of(&text), identity_of(&changed));
+        let differences = a.differences(&b);
         assert_eq!(
-            a.differences(&b, 8),
+            differences,
             [
                 "particles.d0: 0.005 -> 0.01",
                 "scheme.laplacian: \"chl\" -> \"hl\""
             ]
         );
-        assert_eq!(a.differences(&b, 1).len(), 1);
-        assert!(a.differences(&a, 8).is_empty());
+        assert!(a.differences(&a).is_empty());
+        assert_eq!(
+            super::list_of_differences(&differences, 1),
+            "particles.d0: 0.005 -> 0.01; and 1 more"
+        );
+        assert_eq!(
+            super::list_of_differences(&differences, 2),
+            "particles.d0: 0.005 -> 0.01; scheme.laplacian: \"chl\" -> \"hl\""
+        );
     }
 }
