@@ -171,6 +171,16 @@ fn negative_or_zero_d0() {
 }
 
 #[test]
+fn too_few_wall_layers_for_the_support_name_both_fields_and_the_counts() {
+    assert_eq!(
+        message(&with_line(11, "d0 = 0.01\nre_over_d0 = 24")),
+        "cases/x.toml:4:1: geometry.dummy_layers: wall_layers + dummy_layers must be >= \
+         floor(re/d0) = 24 (particles.re_over_d0 = 24) so that fluid next to a wall has full \
+         support, got 1 + 2 = 3"
+    );
+}
+
+#[test]
 fn probe_outside_the_domain() {
     assert_eq!(
         message(&with_line(24, "position = [0.7, 0.05]")),

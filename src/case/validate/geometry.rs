@@ -20,7 +20,8 @@ fn check_layers(check: &mut Checker, wall_layers: u32, dummy_layers: u32, re_ove
             check.fail(
                 "geometry.dummy_layers",
                 format!(
-                    "wall_layers + dummy_layers must be >= floor(re/d0) = {needed} so that fluid next to a wall has full support, got {}",
+                    "wall_layers + dummy_layers must be >= floor(re/d0) = {needed} (particles.re_over_d0 = {}) so that fluid next to a wall has full support, got {wall_layers} + {dummy_layers} = {}",
+                    Num(re_over_d0),
                     wall_layers + dummy_layers
                 ),
             );
