@@ -421,7 +421,8 @@ pub enum ProbeQuantity {
     Pressure,
     /// PND over n0. Flow geometries.
     PndRatio,
-    /// Velocity vector (m/s). Flow geometries.
+    /// The speed |u| (m/s) of the particle sampled, or of the kernel-weighted or fitted
+    /// velocity. Flow geometries.
     Velocity,
     /// The solved scalar phi (unit-square, grid-poisson).
     Scalar,

@@ -2,8 +2,12 @@
 //! statistics for `summary.json` and `probes.csv`.
 //!
 //! Analytical pressure: in a tank whose water fills its length `rho |g_d(t)| (h - y)`
-//! (hydrostatic under the case's gravity; none for a narrower column, which collapses); on a jet's plate the stagnation pressure of Bernoulli, `rho U^2 / 2` (871 Pa for
-//! §4.3, 500 Pa for §4.4), which the stagnation point reaches once the flow is steady; in the
+//! (hydrostatic under the case's gravity, h the water depth; none for a narrower column,
+//! which collapses). The model holds p = 0 on the free-surface row, whose centres lie d0/2
+//! below h: a probe that reads the field at its own position reads about
+//! `rho |g_d| d0 / 2` below this line, a `nearest-wall` probe on the floor reads the wall row
+//! d0/2 below it, which makes up for the offset. On a jet's plate the stagnation pressure
+//! of Bernoulli, `rho U^2 / 2` (871 Pa for §4.3, 500 Pa for §4.4), which the stagnation point reaches once the flow is steady; in the
 //! elliptical drop the exact field `rho P(t) (1 - x^2/a^2 - y^2/b^2)`
 //! ([`super::elliptical_drop`]).
 //!
