@@ -291,8 +291,29 @@ fn check_names_the_wall_particle_that_a_nearest_wall_probe_samples() {
         line("A")
     );
     assert!(
-        line("B").contains("nearest fluid particle"),
+        line("B").contains("nearest fluid particle") && !line("B").contains("farther than re"),
         "{}",
         line("B")
+    );
+    // a probe in the air, 0.1 m above the water's top row, is told how far its particle is
+    let air = "[[probes]]\nname = \"air\"\nposition = [0.2975, 0.1975]\nquantity = \"pnd-ratio\"\n\n\
+               [output]";
+    let dir = scratch_dir("check-probe-in-air");
+    let case = write_case(
+        &dir,
+        "air.toml",
+        &common::edited_case("hydrostatic.toml", &[("[output]", air)]),
+    );
+    let checked = chlmps(&["check", &case], LIMIT);
+    assert_eq!(checked.code, Some(0), "{}", checked.describe());
+    let air_line = checked
+        .stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with("probe air: "))
+        .unwrap_or_else(|| panic!("no probe air: {}", checked.describe()));
+    // the top row's centres at 0.0975: 0.1 m = 20 d0 below, straight down
+    assert!(
+        air_line.contains("at (0.2975, 0.0975) (20 d0 from the probe, farther than re = 2.4 d0"),
+        "{air_line}"
     );
 }

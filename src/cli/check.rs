@@ -76,9 +76,10 @@ fn sampled_at_start(probe: &Probe, initial: &InitialParticles, re: f64) -> Strin
         Some(index) => {
             let at = initial.particles.position[index];
             format!(
-                "samples {what} {index} at ({}, {})",
+                "samples {what} {index} at ({}, {}){}",
                 short(at.x),
-                short(at.y)
+                short(at.y),
+                crate::geometry::summary::farther_than_re(at, point, initial.d0, re)
             )
         }
         None => format!("no {what} at t = 0"),

@@ -220,10 +220,12 @@ pub fn check_lines(case: &Case, initial: &InitialParticles) -> Vec<String> {
     for probe in &case.probes {
         let position = Vector::new(probe.position[0], probe.position[1]);
         let nearest = initial.nearest(position, |kind| kind == ParticleKind::Fluid);
+        let re = case.particles.re_over_d0 * initial.d0;
         let at_start = match nearest {
             Some(index) => format!(
-                "nearest fluid particle {index} at {}",
-                point(initial.particles.position[index])
+                "nearest fluid particle {index} at {}{}",
+                point(initial.particles.position[index]),
+                farther_than_re(initial.particles.position[index], position, initial.d0, re)
             ),
             None => "no fluid at t = 0".to_string(),
         };
@@ -239,6 +241,23 @@ pub fn check_lines(case: &Case, initial: &InitialParticles) -> Vec<String> {
         ));
     }
     lines
+}
+
+/// A warning to append to a probe's line when the particle it samples at t = 0 lies farther
+/// than re from its position (a probe in the air, or off the water: it reads that particle,
+/// whatever the distance), empty otherwise.
+pub fn farther_than_re(sampled: Vector, probe: Vector, d0: f64, re: f64) -> String {
+    let distance = (sampled - probe).norm();
+    if distance > re {
+        format!(
+            " ({} d0 from the probe, farther than re = {} d0: the probe reads the nearest \
+             particle however far it is, until the flow brings one closer)",
+            significant(distance / d0),
+            significant(re / d0)
+        )
+    } else {
+        String::new()
+    }
 }
 
 #[cfg(test)]
