@@ -296,7 +296,8 @@ fn check_names_the_wall_particle_that_a_nearest_wall_probe_samples() {
         line("B")
     );
     // a probe in the air, 0.1 m above the water's top row, is told how far its particle is
-    let air = "[[probes]]\nname = \"air\"\nposition = [0.2975, 0.1975]\nquantity = \"pnd-ratio\"\n\n\
+    let air =
+        "[[probes]]\nname = \"air\"\nposition = [0.2975, 0.1975]\nquantity = \"pnd-ratio\"\n\n\
                [output]";
     let dir = scratch_dir("check-probe-in-air");
     let case = write_case(

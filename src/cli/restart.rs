@@ -43,10 +43,11 @@ pub fn read_restart(
     let end = case.time.as_ref().map_or(f64::INFINITY, |time| time.end);
     if end <= t * (1.0 + 1e-12) {
         return Err(Failure::Input(format!(
-            "{}: time.end = {end} s, but the checkpoint {} is at t = {t} s (step {step}): \
+            "{}: time.end = {end} s, but the checkpoint {} is at t = {} s (step {step}): \
              raise time.end to run further",
             args.case.display(),
-            path.display()
+            path.display(),
+            to_12_decimals(t)
         )));
     }
     if let Some(max_steps) = args.max_steps.filter(|&max| max <= step) {
@@ -83,5 +84,29 @@ fn read_on_first_rank(
         // rank 0 (the build identity differs): this rank's own failure, which ends the job.
         None => checkpoint::from_bytes(&shared, path, case)
             .map_err(|e| Failure::Io(format!("rank 0's checkpoint, as sent: {e}"))),
+    }
+}
+
+/// `t` to 12 decimals, trailing zeros dropped: a time summed over steps, as 0.2 rather than
+/// 0.1999999999999943 (the 1e-12 tolerance of the end's comparison).
+fn to_12_decimals(t: f64) -> String {
+    let text = format!("{t:.12}");
+    match text.trim_end_matches('0').trim_end_matches('.') {
+        "" | "-" => "0".to_string(),
+        trimmed => trimmed.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::to_12_decimals;
+
+    #[test]
+    fn summed_times_print_without_their_rounding() {
+        assert_eq!(to_12_decimals(0.1999999999999943), "0.2");
+        assert_eq!(to_12_decimals(0.0501), "0.0501");
+        assert_eq!(to_12_decimals(100.0), "100");
+        assert_eq!(to_12_decimals(0.0), "0");
+        assert_eq!(to_12_decimals(1.5e-13), "0");
     }
 }
