@@ -483,7 +483,10 @@ pub struct Output {
     /// Write particle snapshots at every output and at the end of the run (needs
     /// `interval > 0`). Default: false.
     pub snapshots: bool,
-    /// Simulated seconds between probe records, >= 0; 0 = every step. Default: 0.
+    /// Simulated seconds between probe records, >= 0; 0 = every step. Default: 0. A record
+    /// is taken after the first step that reaches `interval` past the last one (so its times
+    /// drift by up to a step each), and the run's end only when it falls on that schedule:
+    /// `probe_interval = 0` records every step, the end included.
     pub probe_interval: f64,
     /// Write `checkpoint.bin` every this many steps (flow cases), and at the end; 0 = not
     /// by steps. Default: 0.
