@@ -247,7 +247,7 @@ fn a_jet_stopped_before_it_reaches_the_plate_has_no_steady_value_on_the_console(
     let means = finished
         .stdout
         .lines()
-        .find(|l| l.contains("RMSE vs analytic"))
+        .find(|l| l.starts_with("  probe C: ") && l.contains(" over the whole run"))
         .unwrap_or_else(|| panic!("no probe line: {}", finished.describe()));
     assert!(
         means.contains("over the whole run (t <= 0.0006 s"),

@@ -406,12 +406,18 @@ fn run_scenario(
                 );
                 let window = mean_window(result.simulated_time);
                 for probe in &result.probes {
+                    // each figure the probe has: RMSE only beside an analytical value, the
+                    // PND's deviation only for a pnd-ratio probe
+                    let rmse = probe
+                        .rmse_vs_analytic
+                        .map_or(String::new(), |v| format!("RMSE vs analytic {v:.3}  "));
+                    let pnd = probe
+                        .max_abs_deviation_from_one
+                        .map_or(String::new(), |v| format!("  max |n/n0 - 1| {v:.2e}"));
                     crate::say!(
-                        "  probe {}: RMSE vs analytic {}  mean {:.4} over {window}  max |n/n0 - 1| {}",
+                        "  probe {}: {rmse}mean {:.4} over {window}{pnd}",
                         probe.name,
-                        probe.rmse_vs_analytic.map_or("-".into(), |v| format!("{v:.3}")),
                         probe.mean_last_window,
-                        probe.max_abs_deviation_from_one.map_or("-".into(), |v| format!("{v:.2e}"))
                     );
                     if let Some(steady) = &probe.steady {
                         crate::say!("  probe {}: {}", probe.name, steady_line(steady));
