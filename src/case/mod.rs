@@ -45,7 +45,8 @@ pub use geometry::{
     UnitSquareGeometry,
 };
 pub use physics::{
-    ConstantGravity, ExponentialGravity, Gravity, Physics, SinusoidalGravity, EARTH_GRAVITY,
+    body_force, ConstantGravity, Excitation, ExponentialGravity, Gravity, Physics,
+    SinusoidalGravity, SwayExcitation, EARTH_GRAVITY,
 };
 pub use schema::pressure_matrix_is_symmetric;
 pub use schema::{

@@ -17,6 +17,50 @@ pub struct Physics {
     pub kinematic_viscosity: f64,
     /// Body acceleration, acting in -y. Default: `{ kind = "constant", g = 9.81 }`.
     pub gravity: Gravity,
+    /// The tank's own horizontal motion, for sloshing (tanks and dam breaks). The particles
+    /// live in the tank's frame, where it acts as the body force `-X''(t)` along x beside
+    /// gravity. Default: none (the tank at rest).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub excitation: Option<Excitation>,
+}
+
+/// `[physics] excitation`: how the tank moves; chosen by `kind`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Excitation {
+    /// Harmonic sway from rest, `X(t) = amplitude sin(2 pi t / period)`: the body force
+    /// `-X''(t) = amplitude (2 pi / period)^2 sin(2 pi t / period)` along x, which is 0 at
+    /// t = 0, so the water starts at rest in the tank (Faltinsen 1978's forced sloshing).
+    Sway(SwayExcitation),
+}
+
+/// `kind = "sway"`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SwayExcitation {
+    /// Amplitude A of the tank's displacement (m), > 0. Required.
+    pub amplitude: f64,
+    /// Period T of the motion (s), > 0. Required.
+    pub period: f64,
+}
+
+impl SwayExcitation {
+    /// The angular frequency 2 pi / T (rad/s).
+    pub fn angular_frequency(&self) -> f64 {
+        2.0 * PI / self.period
+    }
+}
+
+impl Excitation {
+    /// The body force per unit mass it makes in the tank's frame at `time`, `(-X''(t), 0)`.
+    pub fn body_force(&self, time: f64) -> [f64; 2] {
+        match self {
+            Excitation::Sway(sway) => {
+                let omega = sway.angular_frequency();
+                [sway.amplitude * omega * omega * (omega * time).sin(), 0.0]
+            }
+        }
+    }
 }
 
 impl Default for Physics {
@@ -25,8 +69,24 @@ impl Default for Physics {
             density: 1000.0,
             kinematic_viscosity: 1e-6,
             gravity: Gravity::Constant(ConstantGravity::default()),
+            excitation: None,
         }
     }
+}
+
+impl Physics {
+    /// The body force per unit mass on the fluid at `time` (m/s^2): gravity's `g_d(t)` and,
+    /// for a moving tank, the excitation's `-X''(t)` along x.
+    pub fn body_force(&self, time: f64) -> [f64; 2] {
+        body_force(&self.gravity, self.excitation.as_ref(), time)
+    }
+}
+
+/// `g_d(t)` of `gravity` plus `-X''(t)` of `excitation` (m/s^2).
+pub fn body_force(gravity: &Gravity, excitation: Option<&Excitation>, time: f64) -> [f64; 2] {
+    let [gx, gy] = gravity.acceleration(time);
+    let [ex, ey] = excitation.map_or([0.0, 0.0], |excitation| excitation.body_force(time));
+    [gx + ex, gy + ey]
 }
 
 /// The acceleration applied to fluid particles, `g_d(t)`, pointing in -y; chosen by `kind`.
@@ -144,5 +204,22 @@ mod tests {
         let expected = 9.81 * (2.0 + 0.2 * (0.015 * PI * 0.25f64).exp());
         assert!((exponential.magnitude(0.0025) - expected).abs() < 1e-12);
         assert_eq!(Gravity::None {}.acceleration(1.0), [0.0, -0.0]);
+    }
+
+    #[test]
+    fn a_swaying_tank_adds_minus_its_acceleration_along_x() {
+        let physics = Physics {
+            excitation: Some(Excitation::Sway(SwayExcitation {
+                amplitude: 0.01,
+                period: 0.5,
+            })),
+            ..Physics::default()
+        };
+        // X = A sin(w t), -X'' = A w^2 sin(w t): 0 at t = 0, A w^2 at a quarter period
+        let omega: f64 = 4.0 * PI;
+        assert_eq!(physics.body_force(0.0), [0.0, -9.81]);
+        let [fx, fy] = physics.body_force(0.125);
+        assert!((fx - 0.01 * omega * omega).abs() < 1e-12 && fy == -9.81);
+        assert_eq!(Physics::default().body_force(0.125), [0.0, -9.81]);
     }
 }

@@ -4,7 +4,7 @@ use std::fmt;
 
 use super::error::Num;
 use super::geometry::{Geometry, InflowPressure, InflowRows, JetGeometry};
-use super::physics::Gravity;
+use super::physics::{Excitation, Gravity};
 use super::schema::{
     Case, DisorderDirection, DisorderDistribution, DummyPressure, GradientScheme,
     LaplacianNormalisation, TimeMode, WallSurface,
@@ -35,10 +35,14 @@ impl Case {
         if self.geometry.is_flow() {
             let physics = &self.physics;
             lines.push(format!(
-                "physics: rho = {} kg/m3, nu = {} m2/s, gravity {}",
+                "physics: rho = {} kg/m3, nu = {} m2/s, gravity {}{}",
                 physics.density,
                 Num(physics.kinematic_viscosity),
-                gravity_summary(&physics.gravity)
+                gravity_summary(&physics.gravity),
+                physics
+                    .excitation
+                    .as_ref()
+                    .map_or(String::new(), excitation_summary)
             ));
         }
         if self.geometry.uses_particles() {
@@ -263,6 +267,16 @@ fn gravity_summary(gravity: &Gravity) -> String {
             e.delta, e.period, e.epsilon, e.period, e.g
         ),
         Gravity::None {} => "none".to_string(),
+    }
+}
+
+fn excitation_summary(excitation: &Excitation) -> String {
+    match excitation {
+        Excitation::Sway(sway) => format!(
+            ", the tank swayed by X = {} m sin(2 pi t/{} s) (the body force -X''(t) along x)",
+            Num(sway.amplitude),
+            Num(sway.period)
+        ),
     }
 }
 

@@ -171,6 +171,37 @@ fn negative_or_zero_d0() {
 }
 
 #[test]
+fn a_sway_needs_a_positive_amplitude_and_period_and_a_tank() {
+    let sway = "[physics]\nexcitation = { kind = \"sway\", amplitude = -0.01, period = 1.3 }";
+    assert_eq!(
+        message(&format!("{BASE}{sway}\n")),
+        "cases/x.toml:27:43: physics.excitation.amplitude: must be > 0, got -0.01"
+    );
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/jet-coarse.toml");
+    let jet = std::fs::read_to_string(path)
+        .expect("cases/jet-coarse.toml")
+        .replace(
+            "gravity = { kind = \"none\" }",
+            "gravity = { kind = \"none\" }\nexcitation = { kind = \"sway\", amplitude = 0.01, period = 1.3 }",
+        );
+    let text = message(&jet);
+    assert!(
+        text.contains(
+            "physics.excitation: only a tank or a dam break can sway, not geometry kind \"jet\""
+        ),
+        "{text}"
+    );
+}
+
+#[test]
+fn a_wave_gauge_takes_no_sampling() {
+    assert_eq!(
+        message(&with_line(25, "quantity = \"surface-height\"\nsampling = \"nearest-wall\"")),
+        "cases/x.toml:26:12: probes[1].sampling: does not apply to \"surface-height\" (the highest fluid particle within d0 of the probe's x): leave it out"
+    );
+}
+
+#[test]
 fn too_few_wall_layers_for_the_support_name_both_fields_and_the_counts() {
     assert_eq!(
         message(&with_line(11, "d0 = 0.01\nre_over_d0 = 24")),
@@ -215,7 +246,7 @@ fn duplicate_probe_name() {
 fn bad_enum_value() {
     assert_eq!(
         message(&with_line(25, "quantity = \"presure\"")),
-        "cases/x.toml:25:12: probes[1].quantity: unknown variant `presure`, expected one of `pressure`, `pnd-ratio`, `velocity`, `scalar`"
+        "cases/x.toml:25:12: probes[1].quantity: unknown variant `presure`, expected one of `pressure`, `pnd-ratio`, `velocity`, `surface-height`, `scalar`"
     );
     assert_eq!(
         message(&with_line(5, "kind = \"tonk\"")),

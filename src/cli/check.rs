@@ -2,7 +2,7 @@
 //! Needs neither MPI nor PETSc.
 
 use super::Failure;
-use crate::case::{Case, Geometry, Probe, ProbeSampling};
+use crate::case::{Case, Geometry, Probe, ProbeQuantity, ProbeSampling};
 use crate::domain::{AxisRule, Bisection};
 use crate::fluid::FluidModel;
 use crate::geometry::InitialParticles;
@@ -53,6 +53,26 @@ fn short(x: f64) -> String {
 /// fluid and wall particles within `re`.
 fn sampled_at_start(probe: &Probe, initial: &InitialParticles, re: f64) -> String {
     let point = Vector::new(probe.position[0], probe.position[1]);
+    if probe.quantity == ProbeQuantity::SurfaceHeight {
+        let particles = &initial.particles;
+        let top = particles
+            .owned()
+            .filter(|&j| {
+                particles.kind[j] == ParticleKind::Fluid
+                    && (particles.position[j].x - point.x).abs() < initial.d0
+            })
+            .map(|j| particles.position[j].y)
+            .fold(f64::NEG_INFINITY, f64::max);
+        return if top.is_finite() {
+            format!(
+                "reads the surface within d0 of x = {} at y = {} m at t = 0",
+                short(point.x),
+                short(top + 0.5 * initial.d0)
+            )
+        } else {
+            format!("no fluid within d0 of x = {} at t = 0", short(point.x))
+        };
+    }
     let (what, accept): (&str, fn(ParticleKind) -> bool) = match probe.sampling {
         ProbeSampling::NearestFluid => ("fluid particle", |k| k == ParticleKind::Fluid),
         ProbeSampling::NearestWall => ("wall particle", |k| k == ParticleKind::Wall),
@@ -97,7 +117,9 @@ fn with_sampled_particles(
     let re = case.particles.re_over_d0 * initial.d0;
     let first = lines.len().saturating_sub(case.probes.len());
     for (line, probe) in lines[first..].iter_mut().zip(&case.probes) {
-        if probe.sampling == ProbeSampling::NearestFluid {
+        if probe.sampling == ProbeSampling::NearestFluid
+            && probe.quantity != ProbeQuantity::SurfaceHeight
+        {
             continue; // the geometry's line already names it
         }
         let ours = line.starts_with(&format!("probe {}: ", probe.name));

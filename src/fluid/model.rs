@@ -28,6 +28,8 @@ pub struct FluidModel {
     pub density: f64,
     pub kinematic_viscosity: f64,
     pub gravity: Gravity,
+    /// The tank's motion, felt as a body force along x in its frame (sloshing).
+    pub excitation: Option<crate::case::Excitation>,
     pub hs: bool,
     /// How HS reads div u* (the PND rate, the paper's, or the corrected velocity divergence).
     pub hs_divergence: HsDivergence,
@@ -50,6 +52,13 @@ pub struct FluidModel {
 }
 
 impl FluidModel {
+    /// The body force per unit mass at `time` (m/s^2): gravity's `g_d(t)` and the
+    /// excitation's `-X''(t)` along x ([`crate::case::Physics::body_force`]).
+    pub fn body_force(&self, time: f64) -> crate::particles::Vector {
+        let [x, y] = crate::case::body_force(&self.gravity, self.excitation.as_ref(), time);
+        crate::particles::Vector::new(x, y)
+    }
+
     /// The skin of the halo beyond re: one d0, which holds every pair within re at r* while
     /// each particle moves at most half of it in the explicit update ([`super::step`]).
     pub fn halo_skin(&self) -> f64 {
@@ -92,6 +101,7 @@ impl FluidModel {
             density: case.physics.density,
             kinematic_viscosity: case.physics.kinematic_viscosity,
             gravity: case.physics.gravity.clone(),
+            excitation: case.physics.excitation.clone(),
             hs: scheme.hs,
             hs_divergence: scheme.hs_divergence,
             ecs: scheme.ecs,

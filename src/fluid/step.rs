@@ -285,13 +285,13 @@ impl ProjectionStep {
 
     /// `u* = u^k + dt (g_d(t) + nu lap u^k)`, `r* = r^k + dt u*` for fluid; inflow particles
     /// move at their own velocity; walls and dummies stay. g_d is taken at the step's start
-    /// `t = t^k` (explicit Euler; the paper does not say).
+    /// `t = t^k` (explicit Euler; the paper does not say), with a swaying tank's `-X''(t)`
+    /// along x added to it ([`FluidModel::body_force`]).
     /// Returns the largest displacement `dt |u|` of an owned fluid (`u = u*`) or inflow
     /// particle, infinite if one is not finite (so that a max-reduction carries it to every
     /// rank).
     fn explicit_update(&mut self, particles: &mut Particles, time: f64, dt: f64) -> f64 {
-        let g = self.model.gravity.acceleration(time);
-        let gravity = Vector::new(g[0], g[1]);
+        let gravity = self.model.body_force(time);
         let mut largest_move: f64 = 0.0;
         for i in 0..particles.n_owned {
             let u = match particles.kind[i] {
@@ -404,13 +404,12 @@ impl ProjectionStep {
         let dummies_stand_in = model.dummy_pressure == DummyPressure::NearestWall;
         if dummies_stand_in {
             buffers.dummies.find(particles, &buffers.neighbours);
-            let g = model.gravity.acceleration(time);
             buffers.dummies.assign_roles(
                 particles,
                 domain,
                 &buffers.global_row,
                 model.density,
-                Vector::new(g[0], g[1]),
+                model.body_force(time),
                 &mut buffers.in_laplacian,
                 &mut buffers.dirichlet,
             );

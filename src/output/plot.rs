@@ -89,6 +89,7 @@ fn quantity_axis(quantity: &str) -> String {
         "pressure" => "p [Pa]".to_string(),
         "pnd-ratio" => "n/n0 [-]".to_string(),
         "velocity" => "|u| [m/s]".to_string(),
+        "surface-height" => "free surface y [m]".to_string(),
         "scalar" => "phi [-]".to_string(),
         other => format!("{other} [?]"),
     }
@@ -100,8 +101,13 @@ fn analytic_label(summary: &RunSummary, name: &str) -> String {
     let jet = summary
         .probe_statistics(name)
         .is_some_and(|p| !p["steady"].is_null());
+    let gauge = summary
+        .probe_statistics(name)
+        .is_some_and(|p| p["quantity"] == "surface-height");
     if jet {
         "analytic: ρU²/2 (Bernoulli)".to_string()
+    } else if gauge {
+        "linear theory: h + η(x, t)".to_string()
     } else if summary.json["results"]["elliptical_drop"].is_object() {
         "exact: elliptical drop (Monaghan 1994)".to_string()
     } else {

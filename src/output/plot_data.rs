@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 #[derive(Clone, Debug)]
 pub struct ProbeColumn {
     pub name: String,
-    /// The quantity as `probes.csv` names it: `pressure`, `pnd-ratio`, `velocity`, `scalar`.
+    /// The quantity as `probes.csv` names it: `pressure`, `pnd-ratio`, `velocity`, `surface-height`, `scalar`.
     pub quantity: String,
     pub values: Vec<f64>,
     pub analytic: Option<Vec<f64>>,

@@ -27,7 +27,8 @@
 //! refreshes the halo copies' motion and PND before sampling.
 //!
 //! Quantities: `pressure` (Pa), `pnd-ratio` (n/n0 of the sampled particles), `velocity`
-//! (speed |u|, m/s), `scalar` (the pressure field, which holds phi in scalar problems).
+//! (speed |u|, m/s), `scalar` (the pressure field, which holds phi in scalar problems), and
+//! `surface-height` (m), a wave gauge read over a column of particles ([`surface_height`]).
 
 use crate::case::{Probe, ProbeQuantity, ProbeSampling};
 use crate::domain::{nearest_candidate, Candidate, Domain};
@@ -41,6 +42,32 @@ fn field_value(particles: &Particles, n0: f64, quantity: ProbeQuantity, j: usize
         ProbeQuantity::Pressure | ProbeQuantity::Scalar => particles.pressure[j],
         ProbeQuantity::PndRatio => particles.pnd[j] / n0,
         ProbeQuantity::Velocity => particles.velocity[j].norm(),
+        // read over a column, not a particle: [`surface_height`]
+        ProbeQuantity::SurfaceHeight => f64::NAN,
+    }
+}
+
+/// The `surface-height` probe at `x` (collective): the top, `y_j + d0/2`, of the highest
+/// fluid particle with `|x_j - x| < d0` and `n_j >= 0.4 n0` over every rank (owned
+/// particles only, so each counts once); NaN where no particle qualifies (a dry column).
+/// The PND floor keeps out particles thrown off the surface, which have at most a
+/// neighbour or two (a pair at d0 has n = 0.19 n0), while the surface's own particles
+/// have about half a full support.
+pub fn surface_height(particles: &Particles, x: f64, d0: f64, n0: f64, domain: &dyn Domain) -> f64 {
+    let highest = particles
+        .owned()
+        .filter(|&j| {
+            particles.kind[j] == ParticleKind::Fluid
+                && (particles.position[j].x - x).abs() < d0
+                && particles.pnd[j] >= 0.4 * n0
+        })
+        .map(|j| particles.position[j].y)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let highest = domain.max(highest);
+    if highest.is_finite() {
+        highest + 0.5 * d0
+    } else {
+        f64::NAN
     }
 }
 

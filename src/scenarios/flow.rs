@@ -32,7 +32,7 @@ use super::step_failure::{
     with_probes_until_failure, InjectedFailure, Recorded, StepEnd,
 };
 use crate::boundary::OpenBoundaries;
-use crate::case::{Case, ProbeSampling};
+use crate::case::{Case, ProbeQuantity, ProbeSampling};
 use crate::checkpoint::signals::StopRequest;
 use crate::checkpoint::{self, CaseIdentity, Checkpoint, FlowState};
 use crate::domain::{AxisRule, Domain, MpiDomain, SavedLayout, Start};
@@ -41,7 +41,7 @@ use crate::fluid::{FluidModel, ProjectionStep, StepFailure};
 use crate::geometry::build_on_first_rank;
 use crate::geometry::summary::SpeedLimit;
 use crate::output::dump::{write_dump, write_particles_csv};
-use crate::output::probes::sample;
+use crate::output::probes::{sample, surface_height};
 use crate::output::progress::{Progress, StepFigures};
 use crate::output::vtk::{rebase_pvd_entries, write_pvd, write_snapshot, SnapshotFields};
 use crate::particles::{ParticleKind, Particles};
@@ -368,9 +368,12 @@ pub fn run(
                 particles.pnd = pnd;
             }
             let surface = projection.surface_flags();
-            series.record(case, t, |probe| {
-                sample(probe, &particles, surface, &kernel, n0, &domain)
-                    .map_or(f64::NAN, |(_, v)| v)
+            series.record(case, t, |probe| match probe.quantity {
+                ProbeQuantity::SurfaceHeight => {
+                    surface_height(&particles, probe.position[0], d0, n0, &domain)
+                }
+                _ => sample(probe, &particles, surface, &kernel, n0, &domain)
+                    .map_or(f64::NAN, |(_, v)| v),
             });
             if let Some(front) = front.as_mut() {
                 phases.time("output", || front.record(comm, &particles, t));

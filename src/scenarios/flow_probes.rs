@@ -6,10 +6,14 @@
 //! which collapses). The model holds p = 0 on the free-surface row, whose centres lie d0/2
 //! below h: a probe that reads the field at its own position reads about
 //! `rho |g_d| d0 / 2` below this line, a `nearest-wall` probe on the floor reads the wall row
-//! d0/2 below it, which makes up for the offset. On a jet's plate the stagnation pressure
-//! of Bernoulli, `rho U^2 / 2` (871 Pa for §4.3, 500 Pa for §4.4), which the stagnation point reaches once the flow is steady; in the
-//! elliptical drop the exact field `rho P(t) (1 - x^2/a^2 - y^2/b^2)`
-//! ([`super::elliptical_drop`]).
+//! d0/2 below it, which makes up for the offset. A swaying tank has none (it sloshes). On a
+//! jet's plate the stagnation pressure of Bernoulli, `rho U^2 / 2` (871 Pa for §4.3, 500 Pa
+//! for §4.4), which the stagnation point reaches once the flow is steady; in the elliptical
+//! drop the exact field `rho P(t) (1 - x^2/a^2 - y^2/b^2)` ([`super::elliptical_drop`]).
+//!
+//! Analytical surface height (wave gauges) in a tank whose water fills its length: the still
+//! level h at rest; swaying under constant gravity, h plus the linear solution's elevation
+//! ([`super::sloshing`]), which holds while the waves are small against h and L.
 //!
 //! Jets ([`SteadyFigures`]): the steady value is the mean over the last 30 % of the run,
 //! `[0.7 t_end, t_end]`; the noise figure is the standard deviation of the samples about it.
@@ -17,6 +21,7 @@
 //! the case files choose their end times so that it does, with room for the impact transient.
 
 use super::elliptical_drop::ExactDrop;
+use super::sloshing::LinearSloshing;
 use crate::case::{Case, Geometry, Probe, ProbeQuantity};
 use crate::checkpoint::ProbeState;
 use crate::particles::Vector;
@@ -94,11 +99,7 @@ impl ProbeSeries {
             analytic: case
                 .probes
                 .iter()
-                .map(|p| {
-                    (p.quantity == ProbeQuantity::Pressure)
-                        .then(Vec::new)
-                        .filter(|_| analytic_pressure(case, p.position, 0.0).is_some())
-                })
+                .map(|p| analytic_value(case, p, 0.0).map(|_| Vec::new()))
                 .collect(),
         }
     }
@@ -111,9 +112,32 @@ impl ProbeSeries {
         for (k, probe) in case.probes.iter().enumerate() {
             self.values[k].push(value_of(probe));
             if let Some(analytic) = self.analytic[k].as_mut() {
-                analytic.push(analytic_pressure(case, probe.position, t).unwrap_or(0.0));
+                analytic.push(analytic_value(case, probe, t).unwrap_or(0.0));
             }
         }
+    }
+}
+
+/// The analytical value of `probe` at `time` (module docs), if it has one: the pressure
+/// probes' below, and a wave gauge's surface in a full tank, the still level at rest and the
+/// linear solution of [`LinearSloshing`] when it sways.
+pub fn analytic_value(case: &Case, probe: &Probe, time: f64) -> Option<f64> {
+    match probe.quantity {
+        ProbeQuantity::Pressure => analytic_pressure(case, probe.position, time),
+        ProbeQuantity::SurfaceHeight => {
+            let tank = case.geometry.as_tank()?;
+            if tank.water_column_width() < tank.length {
+                return None;
+            }
+            match (&case.physics.excitation, LinearSloshing::of_case(case)) {
+                (None, _) => Some(tank.water_depth),
+                (Some(_), Some(linear)) => {
+                    Some(tank.water_depth + linear.elevation(probe.position[0], time))
+                }
+                (Some(_), None) => None,
+            }
+        }
+        _ => None,
     }
 }
 
@@ -122,11 +146,16 @@ impl ProbeSeries {
 pub fn analytic_pressure(case: &Case, position: [f64; 2], time: f64) -> Option<f64> {
     let rho = case.physics.density;
     match &case.geometry {
-        // hydrostatic only where the water fills the tank's length: a narrower column
-        // collapses (a dam break), and its pressure has no closed form
-        Geometry::Tank(tank) if tank.water_column_width() >= tank.length => Some(
-            rho * case.physics.gravity.magnitude(time).abs() * (tank.water_depth - position[1]),
-        ),
+        // hydrostatic only where the water fills the tank's length and the tank is at rest: a
+        // narrower column collapses (a dam break), a swaying tank sloshes, and neither
+        // pressure has a closed form
+        Geometry::Tank(tank)
+            if tank.water_column_width() >= tank.length && case.physics.excitation.is_none() =>
+        {
+            Some(
+                rho * case.physics.gravity.magnitude(time).abs() * (tank.water_depth - position[1]),
+            )
+        }
         Geometry::Jet(jet) => Some(0.5 * rho * jet.jet_velocity * jet.jet_velocity),
         Geometry::EllipticalDrop(_) => {
             let exact = ExactDrop::of_case(case)?.at(time);

@@ -8,6 +8,7 @@ pub mod flow_meter;
 pub mod flow_probes;
 pub mod flow_result;
 pub mod grid_poisson;
+pub mod sloshing;
 pub mod step_failure;
 
 use crate::case::{Case, Geometry};

@@ -7,8 +7,8 @@ mod geometry;
 
 use super::error::Num;
 use super::geometry::Geometry;
-use super::physics::Gravity;
-use super::schema::{Case, HsDivergence, ProbeQuantity, TimeMode};
+use super::physics::{Excitation, Gravity};
+use super::schema::{Case, HsDivergence, ProbeQuantity, ProbeSampling, TimeMode};
 
 /// A value that fails a check, without a place in a file.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -207,6 +207,17 @@ fn check_physics(check: &mut Checker, case: &Case) {
         }
         Gravity::None {} => {}
     }
+    if let Some(Excitation::Sway(sway)) = &physics.excitation {
+        check.positive("physics.excitation.amplitude", sway.amplitude);
+        check.positive("physics.excitation.period", sway.period);
+        if !matches!(case.geometry, Geometry::Tank(_) | Geometry::DamBreak(_)) {
+            let reason = format!(
+                "only a tank or a dam break can sway, not geometry kind {:?}",
+                case.geometry.kind_name()
+            );
+            check.fail("physics.excitation", reason);
+        }
+    }
 }
 
 fn check_scheme(check: &mut Checker, case: &Case) {
@@ -361,13 +372,26 @@ fn check_probes(check: &mut Checker, case: &Case) {
             let allowed = if scalar_geometry {
                 "\"scalar\""
             } else {
-                "\"pressure\", \"pnd-ratio\" or \"velocity\""
+                "\"pressure\", \"pnd-ratio\", \"velocity\" or \"surface-height\""
             };
             let kind = case.geometry.kind_name();
             check.fail(
                 field("quantity"),
                 format!("geometry kind \"{kind}\" records {allowed}"),
             );
+        }
+        if probe.quantity == ProbeQuantity::SurfaceHeight {
+            if case.geometry.as_tank().is_none() {
+                let kind = case.geometry.kind_name();
+                let reason = format!(
+                    "\"surface-height\" is for tanks and dam breaks, not geometry kind \"{kind}\""
+                );
+                check.fail(field("quantity"), reason);
+            }
+            if probe.sampling != ProbeSampling::NearestFluid {
+                let reason = "does not apply to \"surface-height\" (the highest fluid particle within d0 of the probe's x): leave it out";
+                check.fail(field("sampling"), reason.to_string());
+            }
         }
     }
 }
