@@ -19,7 +19,7 @@ Usage: ci/tables.py [--check] [--full] [NAME ...]  (default: every table with ma
   --check   regenerate, but only report whether README.md is up to date (exit 1 if not)
   --full    also the slow runs: table1's d0 = 2.5 mm rows, the jets-fine, jets-fine-noise,
             jets-fine-seeds, jets-fig14-seeds, jets-impact and jets-impact-seeds tables,
-            and jets-surface's 2.5 mm rows (off by default). Without --full these rows are
+            jets-surface's and sloshing's finer rows (off by default). Without --full these rows are
             not run: each keeps the README's row at its place (if their leading cells
             agree; a table made only with --full is kept whole), so neither a rewrite nor
             --check touches them, and both say how many rows and tables they left as they
@@ -40,6 +40,7 @@ from tanktables import impact as impact_tables
 from tanktables import jets as jet_tables
 from tanktables import noise_scale as noise_scale_tables
 from tanktables import overview as overview_table
+from tanktables import sloshing as sloshing_table
 from tanktables import surface as surface_tables
 from tanktables import tables as tank_tables
 
@@ -144,6 +145,7 @@ TABLES = {
     "jets-impact-seeds": impact_tables.jets_impact_seeds,
     "jets-surface": surface_tables.jets_surface,
     "drop": drop_table.drop,
+    "sloshing": sloshing_table.sloshing,
     "decomposition": decomposition_table.decomposition,
     # made last, from the README's other tables as they stand then (see main)
     "overview": overview_table.overview,
