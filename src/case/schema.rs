@@ -427,7 +427,8 @@ pub enum ProbeQuantity {
     /// A wave gauge: the free surface's height above the floor (m) at the probe's x (its y
     /// is not read), the top (centre + d0/2) of the highest fluid particle within d0 of that
     /// x whose PND is at least 0.4 n0 (a particle thrown off the surface, alone or in a pair,
-    /// has less); `sampling` does not apply. Tanks and dam breaks.
+    /// has less); `sampling` does not apply. Tanks and dam breaks. It moves with the top
+    /// particle, and jumps by up to about d0 when another particle becomes the column's top.
     SurfaceHeight,
     /// The solved scalar phi (unit-square, grid-poisson).
     Scalar,
