@@ -13,7 +13,7 @@
 //! guess is the particles' pressure. On another rank count the particles are redistributed
 //! by a fresh balance (the solves then agree to the solver tolerance, not bitwise).
 //!
-//! The file ([`write`], [`read`]): the magic `CHLMPSCK`, the format version, the code's
+//! The file ([`write`](fn@write), [`read`]): the magic `CHLMPSCK`, the format version, the code's
 //! identity ([`BuildIdentity`]: the package version and a hash of the executable, so it
 //! does not depend on git), the case's identity ([`CaseIdentity`]), the rank count, the
 //! state ([`codec`], little-endian), and an FNV-1a checksum of all that. Rank 0 writes it to
