@@ -78,6 +78,8 @@ PLOTS = {
     "diffusion": (diffusion, []),
     # the elliptical drop's centre pressure against the exact one (the drop table's runs)
     "elliptical-drop": (lambda: jet("cases/elliptical-drop.toml"), []),
+    # the swaying tank's wall gauges against linear theory (the sloshing table's 10 mm runs)
+    "sloshing": (lambda: jet("cases/sloshing.toml"), []),
 }
 
 
