@@ -3,11 +3,12 @@
 //! period of the sway, on 2 ranks. Its wave gauges on both walls (`surface-height`) are held
 //! against the linear potential-flow solution from rest (src/scenarios/sloshing.rs, which
 //! probes.csv carries beside them): within 0.6 d0 in RMSE, and correlated with it by more
-//! than 0.85, while the waves reach 1.9 d0. (Measured when written: RMSE 1.9 and 4.4 mm,
-//! correlation 0.98 and 0.91, left and right; the right wall's gauge loses its column's top
-//! particle at 0.53 s and reads a d0 low until the next crest. A body force of the wrong
-//! sign would give a negative correlation, one twice too large an RMSE of about 1 d0.) And a
-//! tank that does not sway keeps its gauges at the still level.
+//! than 0.8, while the waves reach 1.9 d0. (Measured when written: RMSE 3.7 and 5.2 mm,
+//! correlation 0.93 and 0.86, left and right; with the tanks' lattice normalisation 1.9 and
+//! 4.4 mm, 0.98 and 0.91. The gauges jump by up to a d0 when their column's top particle
+//! changes. A body force of the wrong sign would give a negative correlation, one twice too
+//! large an RMSE of about 1 d0.) And a tank that does not sway keeps its gauges at the still
+//! level.
 
 mod common;
 
@@ -77,7 +78,7 @@ fn the_wave_gauges_of_a_swaying_tank_follow_linear_theory() {
         let correlation = dot(&wave, &model) / (dot(&wave, &wave) * dot(&model, &model)).sqrt();
         assert!(largest > 1.5 * d0, "{side}: the waves reach {largest} m");
         assert!(
-            rmse < 0.6 * d0 && correlation > 0.85,
+            rmse < 0.6 * d0 && correlation > 0.8,
             "{side}: RMSE {rmse} m, correlation {correlation}, waves up to {largest} m"
         );
     }

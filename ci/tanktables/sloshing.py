@@ -15,6 +15,10 @@ CASE = "cases/sloshing.toml"
 DEPTH = 0.3
 PERIOD = 1.3
 RESOLUTIONS = ((0.01, False), (0.005, True))
+# (what the row says, an edit of the case text): as shipped, at the paper's operator scale
+# (the jets'), and with the tanks' lattice normalisation
+VARIANTS = (("as shipped", None),
+            ("lattice normalisation", lambda text: runs.set_normalisation(text, "lattice")))
 GAUGES = ("left", "right")
 
 
@@ -53,20 +57,23 @@ def _scatter(times, values, start, end, width=0.05):
 
 def sloshing():
     lines = [
-        "| d0 (mm) | scheme | gauge | RMSE, first period (mm) | correlation | RMSE, 0-4 s (mm) "
+        "| d0 (mm) | Laplacian's scale | scheme | gauge | RMSE, first period (mm) | correlation | RMSE, 0-4 s (mm) "
         "| correlation | highest (mm) (linear) | lowest (mm) (linear) "
         "| p at A: scatter, 0.05-1 s / 1-4 s (Pa) |",
-        "|---:|---|---|---:|---:|---:|---:|---:|---:|---:|",
+        "|---:|---|---|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     blank = " |" * 7
     for d0, full_only in RESOLUTIONS:
-        for scheme in ("hl", "chl"):
-            label = f"| {1000 * d0:g} | {scheme.upper()}"
+        for (variant, edit), scheme in ((v, s) for v in VARIANTS for s in ("hl", "chl")):
+            label = f"| {1000 * d0:g} | {variant} | {scheme.upper()}"
             if full_only and not jets.FULL:
                 lines.append(f"{label} | both | not run (`ci/tables sloshing --full`) |" + blank)
                 continue
             text = runs.set_d0(runs.set_laplacian(runs.case_text(CASE), scheme), d0)
-            outcome = runs.run(text, f"sloshing-d{1000 * d0:g}mm-{scheme}")
+            if edit is not None:
+                text = edit(text)
+            tag = f"sloshing-d{1000 * d0:g}mm-{variant.replace(' ', '-')}-{scheme}"
+            outcome = runs.run(text, tag)
             if outcome["status"] != "done":
                 lines.append(f"{label} | both | blew up at t = {outcome['time']} s: "
                              f"{outcome['reason']} |" + blank)
@@ -90,7 +97,9 @@ def sloshing():
                     f"| {scatter if gauge == GAUGES[0] else ''} |")
     lines += ["", "`cases/sloshing.toml` (a tank 0.6 m long with 0.3 m of water, swayed by "
               "X = A sin(2 pi t / T), A = 10 mm, T = 1.3 s = 1.42 T_1, from rest, 4 s; the "
-              "tanks' stabilisers) with the Laplacian and d0 substituted; wave gauges on the "
+              "tanks' stabilisers but their lattice normalisation, at the paper's operator "
+              "scale) with the Laplacian and d0 substituted, and with the tanks' "
+              "`laplacian_normalisation = \"lattice\"`; wave gauges on the "
               "left and right walls (`surface-height`: the top of the highest fluid particle "
               "within d0 of the wall) against the linear potential-flow solution from rest "
               "(src/scenarios/sloshing.rs), elevation above the still level: RMSE and "

@@ -10,8 +10,10 @@
 //! `a_n(t) cos(k_n x) cosh(k_n (y + h)) / cosh(k_n h)`, the free-surface conditions give
 //! `a_n'' + w_n^2 a_n = -X''' c_n`, and from rest (`a_n = a_n' = 0`, `X''(0) = 0`)
 //!
-//!     eta(x, t) = sum_{n odd} 4 A w^2 w_n / (g L k_n^2 (w_n^2 - w^2))
-//!                 (w sin(w_n t) - w_n sin(w t)) cos(k_n x)
+//! ```text
+//! eta(x, t) = sum_{n odd} 4 A w^2 w_n / (g L k_n^2 (w_n^2 - w^2))
+//!             (w sin(w_n t) - w_n sin(w t)) cos(k_n x)
+//! ```
 //!
 //! (at resonance, `w = w_n`, the term's limit `(w t cos(w t) - sin(w t)) / (2 w)` in place
 //! of the bracket over `w_n^2 - w^2`). Its quasi-static limit (w -> 0) is the tilted surface
