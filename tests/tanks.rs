@@ -323,17 +323,18 @@ fn a_particle_past_the_speed_limit_stops_the_run_as_a_blow_up() {
     assert_dumped_without_summary(&out, 2);
 }
 
-/// A particle past the speed limit after the last step, which no next step checks, stops
-/// the run too, rather than letting it report complete: here the dam break (at rest at t = 0)
-/// run for one step of 1 ms, after which its water falls at about g dt = 9.8e-3 m/s, against
-/// a limit of 1e-3 u_ref = 2.4e-3 m/s.
-#[test]
-fn a_particle_past_the_speed_limit_after_the_last_step_stops_the_run() {
+/// Runs the dam break (at rest at t = 0; dt_max 1e-3 s, so its first step is of 1 ms) to
+/// `end` with a speed limit of 1e-3 u_ref = 2.4e-3 m/s and `extra` on the command line, and
+/// checks that it stops after step 1, where its water falls at about g dt = 9.8e-3 m/s.
+fn assert_stopped_past_the_speed_limit_after_step_1(name: &str, end: &str, extra: &[&str]) {
     let edited = common::edited_case(
         "dambreak.toml",
-        &[("end = 0.3 ", "end = 1e-3\nspeed_limit_over_u_ref = 1e-3 ")],
+        &[(
+            "end = 0.3 ",
+            &format!("end = {end}\nspeed_limit_over_u_ref = 1e-3 "),
+        )],
     );
-    let (finished, out) = run_to_failure("speed-limit-last-step", &edited);
+    let (finished, out) = run_to_failure_with(name, &edited, extra);
     assert!(
         finished
             .stderr
@@ -345,25 +346,22 @@ fn a_particle_past_the_speed_limit_after_the_last_step_stops_the_run() {
     assert_dumped_without_summary(&out, 2);
 }
 
+/// A particle past the speed limit after the last step, which no next step checks, stops
+/// the run too, rather than letting it report complete: the dam break run for one step.
+#[test]
+fn a_particle_past_the_speed_limit_after_the_last_step_stops_the_run() {
+    assert_stopped_past_the_speed_limit_after_step_1("speed-limit-last-step", "1e-3", &[]);
+}
+
 /// So does one past it after the step that `--max-steps` makes the last: the same dam break
-/// run to 0.3 s (dt_max 1e-3 s, so its first step is of 1 ms too) but stopped after step 1.
+/// run to 0.3 s but stopped after step 1.
 #[test]
 fn a_particle_past_the_speed_limit_after_the_step_limit_stops_the_run() {
-    let edited = common::edited_case(
-        "dambreak.toml",
-        &[("end = 0.3 ", "end = 0.3\nspeed_limit_over_u_ref = 1e-3 ")],
+    assert_stopped_past_the_speed_limit_after_step_1(
+        "speed-limit-step-limit",
+        "0.3",
+        &["--max-steps", "1"],
     );
-    let (finished, out) =
-        run_to_failure_with("speed-limit-step-limit", &edited, &["--max-steps", "1"]);
-    assert!(
-        finished
-            .stderr
-            .contains("step 1, t = 1.000000e-3 s: the largest particle speed")
-            && finished.stderr.contains("times u_ref = 2.394 m/s, above"),
-        "{}",
-        finished.describe()
-    );
-    assert_dumped_without_summary(&out, 2);
 }
 
 /// Water that goes over a side wall's top (the tank is open above) stops the run with a

@@ -74,15 +74,8 @@ impl Default for Physics {
     }
 }
 
-impl Physics {
-    /// The body force per unit mass on the fluid at `time` (m/s^2): gravity's `g_d(t)` and,
-    /// for a moving tank, the excitation's `-X''(t)` along x.
-    pub fn body_force(&self, time: f64) -> [f64; 2] {
-        body_force(&self.gravity, self.excitation.as_ref(), time)
-    }
-}
-
-/// `g_d(t)` of `gravity` plus `-X''(t)` of `excitation` (m/s^2).
+/// The body force per unit mass on the fluid at `time` (m/s^2): `g_d(t)` of `gravity` and,
+/// for a moving tank, `-X''(t)` of `excitation` along x.
 pub fn body_force(gravity: &Gravity, excitation: Option<&Excitation>, time: f64) -> [f64; 2] {
     let [gx, gy] = gravity.acceleration(time);
     let [ex, ey] = excitation.map_or([0.0, 0.0], |excitation| excitation.body_force(time));
@@ -208,18 +201,16 @@ mod tests {
 
     #[test]
     fn a_swaying_tank_adds_minus_its_acceleration_along_x() {
-        let physics = Physics {
-            excitation: Some(Excitation::Sway(SwayExcitation {
-                amplitude: 0.01,
-                period: 0.5,
-            })),
-            ..Physics::default()
-        };
+        let gravity = Physics::default().gravity;
+        let sway = Excitation::Sway(SwayExcitation {
+            amplitude: 0.01,
+            period: 0.5,
+        });
         // X = A sin(w t), -X'' = A w^2 sin(w t): 0 at t = 0, A w^2 at a quarter period
         let omega: f64 = 4.0 * PI;
-        assert_eq!(physics.body_force(0.0), [0.0, -9.81]);
-        let [fx, fy] = physics.body_force(0.125);
+        assert_eq!(body_force(&gravity, Some(&sway), 0.0), [0.0, -9.81]);
+        let [fx, fy] = body_force(&gravity, Some(&sway), 0.125);
         assert!((fx - 0.01 * omega * omega).abs() < 1e-12 && fy == -9.81);
-        assert_eq!(Physics::default().body_force(0.125), [0.0, -9.81]);
+        assert_eq!(body_force(&gravity, None, 0.125), [0.0, -9.81]);
     }
 }

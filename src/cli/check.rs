@@ -6,6 +6,7 @@ use crate::case::{Case, Geometry, Probe, ProbeQuantity, ProbeSampling};
 use crate::domain::{AxisRule, Bisection};
 use crate::fluid::FluidModel;
 use crate::geometry::InitialParticles;
+use crate::output::probes::column_top;
 use crate::particles::{ParticleKind, Particles, Vector};
 use crate::scenarios::diffusion;
 use std::collections::BTreeMap;
@@ -54,15 +55,8 @@ fn short(x: f64) -> String {
 fn sampled_at_start(probe: &Probe, initial: &InitialParticles, re: f64) -> String {
     let point = Vector::new(probe.position[0], probe.position[1]);
     if probe.quantity == ProbeQuantity::SurfaceHeight {
-        let particles = &initial.particles;
-        let top = particles
-            .owned()
-            .filter(|&j| {
-                particles.kind[j] == ParticleKind::Fluid
-                    && (particles.position[j].x - point.x).abs() < initial.d0
-            })
-            .map(|j| particles.position[j].y)
-            .fold(f64::NEG_INFINITY, f64::max);
+        // no PND floor: the initial particles' PND is not computed, and nothing is thrown off
+        let top = column_top(&initial.particles, point.x, initial.d0, f64::NEG_INFINITY);
         return if top.is_finite() {
             format!(
                 "reads the surface within d0 of x = {} at y = {} m at t = 0",

@@ -53,7 +53,7 @@ pub struct FluidModel {
 
 impl FluidModel {
     /// The body force per unit mass at `time` (m/s^2): gravity's `g_d(t)` and the
-    /// excitation's `-X''(t)` along x ([`crate::case::Physics::body_force`]).
+    /// excitation's `-X''(t)` along x ([`crate::case::body_force`]).
     pub fn body_force(&self, time: f64) -> crate::particles::Vector {
         let [x, y] = crate::case::body_force(&self.gravity, self.excitation.as_ref(), time);
         crate::particles::Vector::new(x, y)

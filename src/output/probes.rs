@@ -47,6 +47,20 @@ fn field_value(particles: &Particles, n0: f64, quantity: ProbeQuantity, j: usize
     }
 }
 
+/// The highest centre y of the owned fluid particles with `|x_j - x| < d0` and
+/// `n_j >= min_pnd` (`-inf` for none): the column a `surface-height` probe reads.
+pub fn column_top(particles: &Particles, x: f64, d0: f64, min_pnd: f64) -> f64 {
+    particles
+        .owned()
+        .filter(|&j| {
+            particles.kind[j] == ParticleKind::Fluid
+                && (particles.position[j].x - x).abs() < d0
+                && particles.pnd[j] >= min_pnd
+        })
+        .map(|j| particles.position[j].y)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
 /// The `surface-height` probe at `x` (collective): the top, `y_j + d0/2`, of the highest
 /// fluid particle with `|x_j - x| < d0` and `n_j >= 0.4 n0` over every rank (owned
 /// particles only, so each counts once); NaN where no particle qualifies (a dry column).
@@ -54,16 +68,7 @@ fn field_value(particles: &Particles, n0: f64, quantity: ProbeQuantity, j: usize
 /// neighbour or two (a pair at d0 has n = 0.19 n0), while the surface's own particles
 /// have about half a full support.
 pub fn surface_height(particles: &Particles, x: f64, d0: f64, n0: f64, domain: &dyn Domain) -> f64 {
-    let highest = particles
-        .owned()
-        .filter(|&j| {
-            particles.kind[j] == ParticleKind::Fluid
-                && (particles.position[j].x - x).abs() < d0
-                && particles.pnd[j] >= 0.4 * n0
-        })
-        .map(|j| particles.position[j].y)
-        .fold(f64::NEG_INFINITY, f64::max);
-    let highest = domain.max(highest);
+    let highest = domain.max(column_top(particles, x, d0, 0.4 * n0));
     if highest.is_finite() {
         highest + 0.5 * d0
     } else {
