@@ -425,10 +425,15 @@ pub enum ProbeQuantity {
     /// velocity. Flow geometries.
     Velocity,
     /// A wave gauge: the free surface's height above the floor (m) at the probe's x (its y
-    /// is not read), the top (centre + d0/2) of the highest fluid particle within d0 of that
-    /// x whose PND is at least 0.4 n0 (a particle thrown off the surface, alone or in a pair,
-    /// has less); `sampling` does not apply. Tanks and dam breaks. It moves with the top
-    /// particle, and jumps by up to about d0 when another particle becomes the column's top.
+    /// is not read). Tanks and dam breaks. Two readings, by `sampling`:
+    /// - `"nearest-fluid"` (the default): the top (centre + d0/2) of the highest fluid
+    ///   particle within d0 of that x whose PND is at least 0.4 n0 (a particle thrown off
+    ///   the surface, alone or in a pair, has less). It moves with the top particle, and
+    ///   jumps by up to about d0 when another particle becomes the column's top.
+    /// - `"kernel-average"`: the height where the kernel-summed fluid (and floor) along the
+    ///   vertical line at x falls to half its value inside the water (src/output/
+    ///   wave_gauge.rs): continuous, smoothed over about re, the top particle's reading on a
+    ///   flat lattice (within 0.01 d0).
     SurfaceHeight,
     /// The solved scalar phi (unit-square, grid-poisson).
     Scalar,

@@ -194,10 +194,10 @@ fn a_sway_needs_a_positive_amplitude_and_period_and_a_tank() {
 }
 
 #[test]
-fn a_wave_gauge_takes_no_sampling() {
+fn a_wave_gauge_takes_its_two_samplings_only() {
     assert_eq!(
         message(&with_line(25, "quantity = \"surface-height\"\nsampling = \"nearest-wall\"")),
-        "cases/x.toml:26:12: probes[1].sampling: does not apply to \"surface-height\" (the highest fluid particle within d0 of the probe's x): leave it out"
+        "cases/x.toml:26:12: probes[1].sampling: a \"surface-height\" gauge reads the top particle (\"nearest-fluid\", the default) or the kernel-smoothed surface (\"kernel-average\")"
     );
 }
 

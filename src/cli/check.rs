@@ -3,10 +3,13 @@
 
 use super::Failure;
 use crate::case::{Case, Geometry, Probe, ProbeQuantity, ProbeSampling};
+use crate::domain::SingleRank;
 use crate::domain::{AxisRule, Bisection};
 use crate::fluid::FluidModel;
 use crate::geometry::InitialParticles;
+use crate::kernel::Wendland;
 use crate::output::probes::column_top;
+use crate::output::wave_gauge::kernel_surface_height;
 use crate::particles::{ParticleKind, Particles, Vector};
 use crate::scenarios::diffusion;
 use std::collections::BTreeMap;
@@ -51,9 +54,35 @@ fn short(x: f64) -> String {
 
 /// What `probe` samples in the particles at t = 0, by its sampling: the particle that a
 /// `nearest*` probe reads (the nearest fluid, wall, or non-dummy particle), or for a fit the
-/// fluid and wall particles within `re`.
-fn sampled_at_start(probe: &Probe, initial: &InitialParticles, re: f64) -> String {
+/// fluid and wall particles within `re`; for a wave gauge, the surface it reads.
+fn sampled_at_start(probe: &Probe, case: &Case, initial: &InitialParticles, re: f64) -> String {
     let point = Vector::new(probe.position[0], probe.position[1]);
+    if probe.quantity == ProbeQuantity::SurfaceHeight
+        && probe.sampling == ProbeSampling::KernelAverage
+    {
+        let length = case.geometry.as_tank().map_or(f64::NAN, |tank| tank.length);
+        let kernel = Wendland::new(re);
+        let height = kernel_surface_height(
+            &initial.particles,
+            point.x,
+            length,
+            &kernel,
+            initial.d0,
+            &SingleRank,
+        );
+        return if height.is_finite() {
+            format!(
+                "reads the kernel-smoothed surface at x = {} at y = {} m at t = 0",
+                short(point.x),
+                short(height)
+            )
+        } else {
+            format!(
+                "no fluid or floor within re of x = {} at t = 0",
+                short(point.x)
+            )
+        };
+    }
     if probe.quantity == ProbeQuantity::SurfaceHeight {
         // no PND floor: the initial particles' PND is not computed, and nothing is thrown off
         let top = column_top(&initial.particles, point.x, initial.d0, f64::NEG_INFINITY);
@@ -118,7 +147,7 @@ fn with_sampled_particles(
         }
         let ours = line.starts_with(&format!("probe {}: ", probe.name));
         if let (true, Some((head, _))) = (ours, line.rsplit_once("; ")) {
-            *line = format!("{head}; {}", sampled_at_start(probe, initial, re));
+            *line = format!("{head}; {}", sampled_at_start(probe, case, initial, re));
         }
     }
     lines

@@ -94,6 +94,8 @@ pub trait Domain {
     fn max(&self, value: f64) -> f64;
     /// Global sum.
     fn sum(&self, value: f64) -> f64;
+    /// Element-wise global sum of `values` (the same length on every rank), in place.
+    fn sum_each(&self, values: &mut [f64]);
     /// Whether any rank says yes.
     fn any(&self, flag: bool) -> bool {
         self.max(if flag { 1.0 } else { 0.0 }) > 0.5
@@ -159,6 +161,7 @@ impl Domain for SingleRank {
     fn sum(&self, value: f64) -> f64 {
         value
     }
+    fn sum_each(&self, _values: &mut [f64]) {}
     fn ranks(&self) -> usize {
         1
     }

@@ -400,6 +400,12 @@ impl Domain for MpiDomain {
         result
     }
 
+    fn sum_each(&self, values: &mut [f64]) {
+        let local = values.to_vec();
+        self.comm
+            .all_reduce_into(&local[..], values, SystemOperation::sum());
+    }
+
     fn ranks(&self) -> usize {
         self.counts.len()
     }

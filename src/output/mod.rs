@@ -7,6 +7,7 @@ mod plot_draw;
 pub mod probes;
 pub mod progress;
 pub mod vtk;
+pub mod wave_gauge;
 
 /// Writes `line` and a newline to stderr in one `write` call, so that under `mpirun`, where
 /// every rank's stderr is forwarded to one stream, another rank's output cannot land inside

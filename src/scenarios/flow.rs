@@ -44,6 +44,7 @@ use crate::output::dump::{write_dump, write_particles_csv};
 use crate::output::probes::{sample, surface_height};
 use crate::output::progress::{Progress, StepFigures};
 use crate::output::vtk::{rebase_pvd_entries, write_pvd, write_snapshot, SnapshotFields};
+use crate::output::wave_gauge::kernel_surface_height;
 use crate::particles::{ParticleKind, Particles};
 use crate::timing::PhaseTimes;
 use mpi::topology::SimpleCommunicator;
@@ -170,14 +171,18 @@ pub fn run(
             domain.lay_out(&mut particles, saved, start, model.halo_width())
         })
         .map_err(FlowFailure::Input)?;
-    // Fits read halo copies, which must then be at the positions of the end of the step.
+    // Fits read halo copies, which must then be at the positions of the end of the step
+    // (a wave gauge reads owned particles only).
     let probes_read_halo = comm.size() > 1
         && case.probes.iter().any(|p| {
-            matches!(
-                p.sampling,
-                ProbeSampling::KernelAverage | ProbeSampling::LinearFit
-            )
+            p.quantity != ProbeQuantity::SurfaceHeight
+                && matches!(
+                    p.sampling,
+                    ProbeSampling::KernelAverage | ProbeSampling::LinearFit
+                )
         });
+    // the inner length of a tank, which bounds a kernel wave gauge's floor
+    let tank_length = case.geometry.as_tank().map_or(f64::NAN, |tank| tank.length);
     let (d0, n0, kernel) = (model.d0, model.lattice.n0, model.kernel);
     let initial_count = domain.sum(particles.n_owned as f64).round() as usize;
     let mut open =
@@ -369,6 +374,16 @@ pub fn run(
             }
             let surface = projection.surface_flags();
             series.record(case, t, |probe| match probe.quantity {
+                ProbeQuantity::SurfaceHeight if probe.sampling == ProbeSampling::KernelAverage => {
+                    kernel_surface_height(
+                        &particles,
+                        probe.position[0],
+                        tank_length,
+                        &kernel,
+                        d0,
+                        &domain,
+                    )
+                }
                 ProbeQuantity::SurfaceHeight => {
                     surface_height(&particles, probe.position[0], d0, n0, &domain)
                 }

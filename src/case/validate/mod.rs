@@ -388,8 +388,11 @@ fn check_probes(check: &mut Checker, case: &Case) {
                 );
                 check.fail(field("quantity"), reason);
             }
-            if probe.sampling != ProbeSampling::NearestFluid {
-                let reason = "does not apply to \"surface-height\" (the highest fluid particle within d0 of the probe's x): leave it out";
+            if !matches!(
+                probe.sampling,
+                ProbeSampling::NearestFluid | ProbeSampling::KernelAverage
+            ) {
+                let reason = "a \"surface-height\" gauge reads the top particle (\"nearest-fluid\", the default) or the kernel-smoothed surface (\"kernel-average\")";
                 check.fail(field("sampling"), reason.to_string());
             }
         }
