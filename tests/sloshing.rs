@@ -1,14 +1,13 @@
 //! A swaying tank against linear sloshing theory: `cases/sloshing.toml` (a tank 0.6 m long,
 //! 0.3 m deep, swayed by X = A sin(2 pi t / T), A = 10 mm, T = 1.3 s) at d0 = 10 mm for one
-//! period of the sway, on 2 ranks. Its wave gauges on both walls (`surface-height`) are held
-//! against the linear potential-flow solution from rest (src/scenarios/sloshing.rs, which
-//! probes.csv carries beside them): within 0.6 d0 in RMSE, and correlated with it by more
-//! than 0.8, while the waves reach 1.9 d0. (Measured when written: RMSE 3.7 and 5.2 mm,
-//! correlation 0.93 and 0.86, left and right; with the tanks' lattice normalisation 1.9 and
-//! 4.4 mm, 0.98 and 0.91. The gauges jump by up to a d0 when their column's top particle
-//! changes. A body force of the wrong sign would give a negative correlation, one twice too
-//! large an RMSE of about 1 d0.) And a tank that does not sway keeps its gauges at the still
-//! level.
+//! period of the sway, on 2 ranks. Its kernel wave gauges on both walls (`surface-height`,
+//! `sampling = "kernel-average"`) are held against the linear potential-flow solution from
+//! rest (src/scenarios/sloshing.rs, which probes.csv carries beside them): within 0.25 d0 in
+//! RMSE, and correlated with it by more than 0.97, while the waves reach 1.9 d0. (Measured
+//! when written: RMSE 0.83 and 1.47 mm, correlation 0.997 and 0.993, left and right; the
+//! top-particle gauges of the same run 3.7 and 5.2 mm, 0.93 and 0.86. A body force of the
+//! wrong sign would give a negative correlation, one twice too large an RMSE of about 1 d0.)
+//! And a tank that does not sway keeps its gauges at the still level.
 
 mod common;
 
@@ -78,7 +77,7 @@ fn the_wave_gauges_of_a_swaying_tank_follow_linear_theory() {
         let correlation = dot(&wave, &model) / (dot(&wave, &wave) * dot(&model, &model)).sqrt();
         assert!(largest > 1.5 * d0, "{side}: the waves reach {largest} m");
         assert!(
-            rmse < 0.6 * d0 && correlation > 0.8,
+            rmse < 0.25 * d0 && correlation > 0.97,
             "{side}: RMSE {rmse} m, correlation {correlation}, waves up to {largest} m"
         );
     }

@@ -19,7 +19,20 @@ RESOLUTIONS = ((0.01, False), (0.005, True))
 # (the jets'), and with the tanks' lattice normalisation
 VARIANTS = (("as shipped", None),
             ("lattice normalisation", lambda text: runs.set_normalisation(text, "lattice")))
+# the case's kernel gauges (sampling = "kernel-average"); the as-shipped runs also carry the
+# top-particle gauges at the same places, for comparison
 GAUGES = ("left", "right")
+TOP_GAUGES = ("left-top", "right-top")
+_TOP_PROBES = "".join(
+    f'[[probes]]\nname = "{name}-top"\nposition = [{x}, 0.3]\nquantity = "surface-height"\n\n'
+    for name, x in (("left", 0.0), ("right", 0.6)))
+
+
+def _with_top_gauges(text):
+    """The case text with top-particle gauges beside its kernel ones, before probe A."""
+    anchor = '[[probes]]\nname = "A"'
+    assert anchor in text, "cases/sloshing.toml's probe A"
+    return text.replace(anchor, _TOP_PROBES + anchor)
 
 
 def _columns(run_dir):
@@ -72,6 +85,8 @@ def sloshing():
             text = runs.set_d0(runs.set_laplacian(runs.case_text(CASE), scheme), d0)
             if edit is not None:
                 text = edit(text)
+            else:
+                text = _with_top_gauges(text)
             tag = f"sloshing-d{1000 * d0:g}mm-{variant.replace(' ', '-')}-{scheme}"
             outcome = runs.run(text, tag)
             if outcome["status"] != "done":
@@ -83,7 +98,7 @@ def sloshing():
             pressure = columns["A.pressure"]
             scatter = (f"{_scatter(times, pressure, 0.05, 1.0):.0f} / "
                        f"{_scatter(times, pressure, 1.0, times[-1]):.0f}")
-            for gauge in GAUGES:
+            for gauge in GAUGES + (TOP_GAUGES if edit is None else ()):
                 run = columns[f"{gauge}.surface-height"]
                 exact = columns[f"{gauge}.analytic"]
                 first = _fit(times, run, exact, PERIOD)
@@ -100,7 +115,9 @@ def sloshing():
               "tanks' stabilisers but their lattice normalisation, at the paper's operator "
               "scale) with the Laplacian and d0 substituted, and with the tanks' "
               "`laplacian_normalisation = \"lattice\"`; wave gauges on the "
-              "left and right walls (`surface-height`: the top of the highest fluid particle "
+              "left and right walls (`surface-height`, the case's kernel gauges: the height where "
+              "the water summed along the wall's face falls to half the lattice's; as shipped "
+              "also the top-particle gauges, `-top`: the top of the highest fluid particle "
               "within d0 of the wall) against the linear potential-flow solution from rest "
               "(src/scenarios/sloshing.rs), elevation above the still level: RMSE and "
               "correlation over the first sway period (t <= 1.3 s) and the whole run, the "

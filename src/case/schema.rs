@@ -430,10 +430,11 @@ pub enum ProbeQuantity {
     ///   particle within d0 of that x whose PND is at least 0.4 n0 (a particle thrown off
     ///   the surface, alone or in a pair, has less). It moves with the top particle, and
     ///   jumps by up to about d0 when another particle becomes the column's top.
-    /// - `"kernel-average"`: the height where the kernel-summed fluid (and floor) along the
-    ///   vertical line at x falls to half its value inside the water (src/output/
-    ///   wave_gauge.rs): continuous, smoothed over about re, the top particle's reading on a
-    ///   flat lattice (within 0.01 d0).
+    /// - `"kernel-average"`: the height where the fluid (and floor) summed along the
+    ///   vertical line at x, by the kernel in y and over the columns within d0 (tapering
+    ///   to 3 d0), falls to half the tank lattice's (src/output/wave_gauge.rs): continuous,
+    ///   the top particle's reading on a flat lattice (within 0.01 d0), and on a wall's face
+    ///   blind to how far the water next to it stands off the wall.
     SurfaceHeight,
     /// The solved scalar phi (unit-square, grid-poisson).
     Scalar,

@@ -3,41 +3,47 @@
 //! The top-particle gauge ([`super::probes::surface_height`]) reads the top of the highest
 //! fluid particle near the gauge's x, so it jumps by up to a d0 when another particle
 //! becomes its column's top. This one reads a continuous surface instead, the way SPH
-//! codes' gauges do (the kernel-summed fluid fraction along a vertical line, and the height
+//! codes' gauges do (the smoothed amount of water along a vertical line, and the height
 //! where it falls to half):
 //!
 //! ```text
-//! m(y)   = sum_j w(|r_j - (x, y)|)                        over the matter particles j
-//! m_full = m of the tank's lattice filling every row, its mean over one d0 along the line
+//! m(y)   = sum_j g(x_j - x) w(|y_j - y|)                  over the matter particles j
+//! g(s)   = 1 for |s| <= d0,  (1 + cos(pi (|s| - d0) / 2 d0)) / 2 to 0 at |s| = 3 d0
+//! m_full = m of the tank's lattice filling every row, its mean over one d0 along y
 //! eta    = the highest y with m(y) = m_full / 2           (linear between samples)
 //! ```
 //!
-//! with the scheme's Wendland kernel `w` (support re, so the surface is smoothed over about
-//! re). The matter is the fluid and the floor: the wall and dummy particles below the floor
-//! (y < 0) between the side walls (0 <= x <= length). The side walls are left out, so the
-//! line may lie on a wall's face (x = 0 or x = length).
+//! with the scheme's Wendland kernel `w` as the vertical profile (support re) and a
+//! horizontal window `g` flat over the nearest columns. The matter is the fluid and the
+//! floor: the wall and dummy particles below the floor (y < 0) between the side walls
+//! (0 <= x <= length). The side walls are left out, so the line may lie on a wall's face
+//! (x = 0 or x = length), where the window holds the three columns next to the wall.
 //!
-//! Why half: for a flat surface at eta over matter that fills the half-space below it, or
-//! the quarter-space beside a vertical wall, the kernel's symmetry about the line y = eta
-//! gives `m(eta) = m_full / 2` exactly, whatever the line's distance from the wall. On the
-//! tank's lattice the same reflection maps the rows below the top of the top row onto the
-//! rows that would lie above it, so the crossing is the top of the top row (its centre +
-//! d0/2, where the top-particle gauge reads) up to the lattice's ripple along y: within
-//! 0.01 d0 (the unit tests). Counting the floor as matter keeps that true down to a dry bed,
-//! which reads 0 (a gauge over water thinner than re reads its top, not the floor's
-//! truncation of the kernel). The mean over d0 takes the lattice's ripple (1-2 % of m)
-//! out of `m_full`. Why the lattice's and not the run's own m below the surface: that one
-//! carries the flow's compression, which peaks where the bottom row is pressed onto the
-//! floor (m up to 10 % above the lattice's in the sloshing tank), and a reference taken
-//! from it would move the gauge with the pressure. The water's own compression (about 1 %
-//! of m) moves this gauge by a few hundredths of a d0.
+//! Why half: `w` is symmetric, so for a flat surface at eta over matter that fills the rows
+//! below it, the reflection about y = eta maps those rows onto the ones that would lie
+//! above, and `m(eta) = m_full / 2`. On the tank's lattice the crossing is the top of the top
+//! row (its centre + d0/2, where the top-particle gauge reads) up to the lattice's ripple
+//! along y: within 0.01 d0 (the unit tests). Counting the floor as matter keeps that true
+//! down to a dry bed, which reads 0. The mean over d0 takes the ripple out of `m_full`.
 //!
-//! Choices of ours (the paper has no gauge): samples every d0/20 along y, from re below the
-//! lowest matter particle within re of the line to re above the highest; a lone particle or
-//! a pair thrown above the surface reads as nothing (its m is a fraction of m_full / 2), a
-//! blob of water above the gauge's surface as water. Distributed runs: each rank sums its
-//! owned particles into the same samples and the samples are summed over the ranks (so each
-//! particle counts once), and every rank finds the same crossing.
+//! Why a flat window, not the 2D kernel `w(|r_j - (x, y)|)`: on a wall's face the 2D kernel
+//! weighs the column next to the wall almost alone and steeply by its distance from the
+//! wall, so a column standing 0.1 d0 off the wall (as the water next to a side wall does in
+//! the sloshing tank) read as a surface several mm low. The flat window counts that column
+//! at its full weight wherever it stands within d0 of the line.
+//!
+//! Why the lattice's `m_full` and not the run's own m below the surface: that one carries
+//! the flow's compression, which peaks where the bottom row is pressed onto the floor (m up
+//! to 10 % above the lattice's in the sloshing tank), and a reference taken from it would
+//! move the gauge with the pressure. The water's own compression (about 1 % of m) moves
+//! this gauge by a few hundredths of a d0.
+//!
+//! Choices of ours (the paper has no gauge): the window's widths; samples every d0/20 along
+//! y, from re below the lowest matter particle within the window to re above the highest;
+//! a lone particle or a pair thrown above the surface reads as nothing (its m is a fraction
+//! of m_full / 2), a blob of water above the gauge's surface as water. Distributed runs:
+//! each rank sums its owned particles into the same samples and the samples are summed over
+//! the ranks (so each particle counts once), and every rank finds the same crossing.
 
 use crate::domain::Domain;
 use crate::kernel::Wendland;
@@ -45,6 +51,18 @@ use crate::particles::{ParticleKind, Particles};
 
 /// Samples per d0 along the gauge's line.
 const SAMPLES_PER_D0: usize = 20;
+
+/// The horizontal window `g(dx)` (module docs): 1 within d0, a raised cosine to 0 at 3 d0.
+fn window(dx: f64, d0: f64) -> f64 {
+    let beyond = (dx.abs() - d0) / (2.0 * d0);
+    if beyond <= 0.0 {
+        1.0
+    } else if beyond >= 1.0 {
+        0.0
+    } else {
+        0.5 * (1.0 + (std::f64::consts::PI * beyond).cos())
+    }
+}
 
 /// The kernel gauge's surface height (m) on the vertical line at `x` in a tank of inner
 /// length `length` (collective; module docs). NaN when no matter on the line reaches half the
@@ -66,11 +84,18 @@ pub fn kernel_surface_height(
             _ => false,
         }
     };
-    let near: Vec<usize> = particles
+    let near: Vec<(f64, f64)> = particles
         .owned()
-        .filter(|&j| is_matter(j) && (particles.position[j].x - x).abs() < re)
+        .filter(|&j| is_matter(j))
+        .map(|j| {
+            (
+                window(particles.position[j].x - x, d0),
+                particles.position[j].y,
+            )
+        })
+        .filter(|&(weight, _)| weight > 0.0)
         .collect();
-    let heights = near.iter().map(|&j| particles.position[j].y);
+    let heights = near.iter().map(|&(_, y)| y);
     let lowest = -domain.max(-heights.clone().fold(f64::INFINITY, f64::min));
     let highest = domain.max(heights.fold(f64::NEG_INFINITY, f64::max));
     if !highest.is_finite() {
@@ -80,15 +105,12 @@ pub fn kernel_surface_height(
     let bottom = lowest - re;
     let samples = ((highest + re - bottom) / step).ceil() as usize + 1;
     let mut matter = vec![0.0; samples];
-    for &j in &near {
-        let r = particles.position[j];
-        let dx = r.x - x;
-        let reach = (re * re - dx * dx).sqrt();
-        let first = ((r.y - reach - bottom) / step).ceil().max(0.0) as usize;
-        let last = (((r.y + reach - bottom) / step).floor() as usize).min(samples - 1);
+    for &(weight, y_j) in &near {
+        let first = ((y_j - re - bottom) / step).ceil().max(0.0) as usize;
+        let last = (((y_j + re - bottom) / step).floor() as usize).min(samples - 1);
         for (k, m) in matter.iter_mut().enumerate().take(last + 1).skip(first) {
             let y = bottom + k as f64 * step;
-            *m += kernel.w(dx.hypot(r.y - y));
+            *m += weight * kernel.w((y_j - y).abs());
         }
     }
     domain.sum_each(&mut matter);
@@ -113,21 +135,22 @@ fn crossing(matter: &[f64], bottom: f64, step: f64, half: f64) -> f64 {
 /// (src/geometry/tank.rs: columns at `(i + 1/2) d0` between the side walls, rows at
 /// `(j + 1/2) d0`) would put on the line at `x` if it filled every row.
 fn lattice_matter(x: f64, length: f64, kernel: &Wendland, d0: f64) -> f64 {
-    let re = kernel.re;
-    let reach = (re / d0).ceil() as i64 + 1;
     let columns = (length / d0).round() as i64;
     let nearest = (x / d0).floor() as i64;
-    let mut total = 0.0;
-    for k in 0..SAMPLES_PER_D0 {
-        let y = (k as f64 + 0.5) * d0 / SAMPLES_PER_D0 as f64;
-        for i in (nearest - reach..=nearest + reach).filter(|i| (0..columns).contains(i)) {
-            let dx = (i as f64 + 0.5) * d0 - x;
-            for j in -reach..=reach {
-                total += kernel.w(dx.hypot((j as f64 + 0.5) * d0 - y));
-            }
-        }
-    }
-    total / SAMPLES_PER_D0 as f64
+    let column_weight: f64 = (nearest - 4..=nearest + 4)
+        .filter(|i| (0..columns).contains(i))
+        .map(|i| window((i as f64 + 0.5) * d0 - x, d0))
+        .sum();
+    let rows = (kernel.re / d0).ceil() as i64 + 1;
+    let row_sum: f64 = (0..SAMPLES_PER_D0)
+        .map(|k| {
+            let y = (k as f64 + 0.5) * d0 / SAMPLES_PER_D0 as f64;
+            (-rows..=rows)
+                .map(|j| kernel.w(((j as f64 + 0.5) * d0 - y).abs()))
+                .sum::<f64>()
+        })
+        .sum();
+    column_weight * row_sum / SAMPLES_PER_D0 as f64
 }
 
 #[cfg(test)]
@@ -210,6 +233,19 @@ mod tests {
             assert!((read - last).abs() < 0.05 * D0, "{last} -> {read}");
             last = read;
         }
+    }
+
+    #[test]
+    fn the_column_next_to_a_wall_read_from_the_wall_face_counts_wherever_it_stands() {
+        let mut particles = tank(20, &[]);
+        for j in 0..particles.len() {
+            let r = particles.position[j];
+            if particles.kind[j] == ParticleKind::Fluid && r.x > LENGTH - D0 {
+                particles.position[j].x -= 0.2 * D0;
+            }
+        }
+        let read = gauge(&particles, LENGTH);
+        assert!((read - 0.2).abs() < 0.02 * D0, "{read}");
     }
 
     #[test]
