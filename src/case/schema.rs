@@ -430,11 +430,12 @@ pub enum ProbeQuantity {
     ///   particle within d0 of that x whose PND is at least 0.4 n0 (a particle thrown off
     ///   the surface, alone or in a pair, has less). It moves with the top particle, and
     ///   jumps by up to about d0 when another particle becomes the column's top.
-    /// - `"kernel-average"`: the height where the fluid (and floor) summed along the
-    ///   vertical line at x, by the kernel in y and over the columns within d0 (tapering
-    ///   to 3 d0), falls to half the tank lattice's (src/output/wave_gauge.rs): continuous,
-    ///   the top particle's reading on a flat lattice (within 0.01 d0), and on a wall's face
-    ///   blind to how far the water next to it stands off the wall.
+    /// - `"kernel-average"`: the height where the fluid (n >= 0.4 n0) and floor summed
+    ///   along the vertical line at x, by the kernel in y and over the columns within d0
+    ///   (tapering to 3 d0), fall to what the tank's lattice has at its surface
+    ///   (src/output/wave_gauge.rs): continuous, the top particle's reading on a flat
+    ///   lattice, and on a wall's face blind to where the column next to the wall stands
+    ///   within d0 of it.
     SurfaceHeight,
     /// The solved scalar phi (unit-square, grid-poisson).
     Scalar,

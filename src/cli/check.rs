@@ -67,7 +67,8 @@ fn sampled_at_start(probe: &Probe, case: &Case, initial: &InitialParticles, re: 
             point.x,
             length,
             &kernel,
-            initial.d0,
+            // every fluid particle: the initial PND is not computed, and nothing is thrown off
+            (initial.d0, f64::NEG_INFINITY),
             &SingleRank,
         );
         return if height.is_finite() {
@@ -78,7 +79,7 @@ fn sampled_at_start(probe: &Probe, case: &Case, initial: &InitialParticles, re: 
             )
         } else {
             format!(
-                "no fluid or floor within re of x = {} at t = 0",
+                "no fluid or floor within 3 d0 of x = {} at t = 0",
                 short(point.x)
             )
         };

@@ -4,27 +4,30 @@
 //! fluid particle near the gauge's x, so it jumps by up to a d0 when another particle
 //! becomes its column's top. This one reads a continuous surface instead, the way SPH
 //! codes' gauges do (the smoothed amount of water along a vertical line, and the height
-//! where it falls to half):
+//! where it falls to what a lattice's has at its surface, about half its inside's):
 //!
 //! ```text
 //! m(y)   = sum_j g(x_j - x) w(|y_j - y|)                  over the matter particles j
-//! g(s)   = 1 for |s| <= d0,  (1 + cos(pi (|s| - d0) / 2 d0)) / 2 to 0 at |s| = 3 d0
-//! m_full = m of the tank's lattice filling every row, its mean over one d0 along y
-//! eta    = the highest y with m(y) = m_full / 2           (linear between samples)
+//! g(s)   = 1 for |s| <= d0,  (1 + cos(pi (|s| - d0) / (2 d0))) / 2 to 0 at |s| = 3 d0
+//! m_s    = sum_i g(x_i - x) sum_{k >= 0} w((k + 1/2) d0)  (the lattice's m at its surface)
+//! eta    = the highest y with m(y) = m_s                  (linear between samples)
 //! ```
 //!
 //! with the scheme's Wendland kernel `w` as the vertical profile (support re) and a
-//! horizontal window `g` flat over the nearest columns. The matter is the fluid and the
-//! floor: the wall and dummy particles below the floor (y < 0) between the side walls
-//! (0 <= x <= length). The side walls are left out, so the line may lie on a wall's face
+//! horizontal window `g` flat over the nearest columns; `x_i = (i + 1/2) d0` are the tank
+//! lattice's columns between the side walls. The matter is the fluid with n >= 0.4 n0 (as
+//! the top-particle gauge, a particle thrown off the surface, alone or in a pair, has less)
+//! and the floor: the wall and dummy particles below the floor (y < 0) between the side
+//! walls (0 <= x <= length). The side walls are left out, so the line may lie on a wall's face
 //! (x = 0 or x = length), where the window holds the three columns next to the wall.
 //!
-//! Why half: `w` is symmetric, so for a flat surface at eta over matter that fills the rows
-//! below it, the reflection about y = eta maps those rows onto the ones that would lie
-//! above, and `m(eta) = m_full / 2`. On the tank's lattice the crossing is the top of the top
-//! row (its centre + d0/2, where the top-particle gauge reads) up to the lattice's ripple
-//! along y: within 0.01 d0 (the unit tests). Counting the floor as matter keeps that true
-//! down to a dry bed, which reads 0. The mean over d0 takes the ripple out of `m_full`.
+//! Why `m_s`: on the tank's lattice filled up to a flat surface (the top of its top row, its
+//! centre + d0/2, where the top-particle gauge reads), the rows below lie at (k + 1/2) d0
+//! under the surface, so m there is exactly `m_s`, at any x and re: the gauge reads that
+//! surface exactly (to the sampling's rounding), down to a dry bed, which reads 0 because
+//! the floor counts as matter. As `w` is symmetric, `m_s` is about half of m inside the
+//! water (the rows below the surface, reflected about it, are the rows that would lie
+//! above): 1.3 % below half of m's mean there at re = 2.4 d0, the lattice's ripple along y.
 //!
 //! Why a flat window, not the 2D kernel `w(|r_j - (x, y)|)`: on a wall's face the 2D kernel
 //! weighs the column next to the wall almost alone and steeply by its distance from the
@@ -32,16 +35,15 @@
 //! the sloshing tank) read as a surface several mm low. The flat window counts that column
 //! at its full weight wherever it stands within d0 of the line.
 //!
-//! Why the lattice's `m_full` and not the run's own m below the surface: that one carries
-//! the flow's compression, which peaks where the bottom row is pressed onto the floor (m up
-//! to 10 % above the lattice's in the sloshing tank), and a reference taken from it would
-//! move the gauge with the pressure. The water's own compression (about 1 % of m) moves
-//! this gauge by a few hundredths of a d0.
+//! Why the lattice's `m_s` and not one from the run's own m below the surface: that one
+//! carries the flow's compression, which peaks where the bottom row is pressed onto the
+//! floor (m up to 10 % above the lattice's in the sloshing tank), and a reference taken
+//! from it would move the gauge with the pressure. The water's own compression (about 1 %
+//! of m) moves this gauge by a few hundredths of a d0.
 //!
 //! Choices of ours (the paper has no gauge): the window's widths; samples every d0/20 along
 //! y, from re below the lowest matter particle within the window to re above the highest;
-//! a lone particle or a pair thrown above the surface reads as nothing (its m is a fraction
-//! of m_full / 2), a blob of water above the gauge's surface as water. Distributed runs:
+//! a blob of water above the gauge's surface reads as water. Distributed runs:
 //! each rank sums its owned particles into the same samples and the samples are summed over
 //! the ranks (so each particle counts once), and every rank finds the same crossing.
 
@@ -65,21 +67,21 @@ fn window(dx: f64, d0: f64) -> f64 {
 }
 
 /// The kernel gauge's surface height (m) on the vertical line at `x` in a tank of inner
-/// length `length` (collective; module docs). NaN when no matter on the line reaches half the
-/// lattice's.
+/// length `length` (collective; module docs), counting the fluid particles with
+/// `n_j >= min_fluid_pnd` (0.4 n0 in a run). NaN when no matter on the line reaches `m_s`.
 pub fn kernel_surface_height(
     particles: &Particles,
     x: f64,
     length: f64,
     kernel: &Wendland,
-    d0: f64,
+    (d0, min_fluid_pnd): (f64, f64),
     domain: &dyn Domain,
 ) -> f64 {
     let re = kernel.re;
     let is_matter = |j: usize| {
         let r = particles.position[j];
         match particles.kind[j] {
-            ParticleKind::Fluid => true,
+            ParticleKind::Fluid => particles.pnd[j] >= min_fluid_pnd,
             ParticleKind::Wall | ParticleKind::Dummy => r.y < 0.0 && (0.0..=length).contains(&r.x),
             _ => false,
         }
@@ -98,7 +100,8 @@ pub fn kernel_surface_height(
     let heights = near.iter().map(|&(_, y)| y);
     let lowest = -domain.max(-heights.clone().fold(f64::INFINITY, f64::min));
     let highest = domain.max(heights.fold(f64::NEG_INFINITY, f64::max));
-    if !highest.is_finite() {
+    // none anywhere (and, were a position not finite, no grid to lay)
+    if !(lowest.is_finite() && highest.is_finite()) {
         return f64::NAN;
     }
     let step = d0 / SAMPLES_PER_D0 as f64;
@@ -114,27 +117,31 @@ pub fn kernel_surface_height(
         }
     }
     domain.sum_each(&mut matter);
-    let half = 0.5 * lattice_matter(x, length, kernel, d0);
-    crossing(&matter, bottom, step, half)
+    crossing(
+        &matter,
+        bottom,
+        step,
+        lattice_surface_matter(x, length, kernel, d0),
+    )
 }
 
 /// The highest y (linear between samples) where the samples `matter[k]` at
-/// `y = bottom + k step` fall to `half`; NaN when none reaches it.
-fn crossing(matter: &[f64], bottom: f64, step: f64, half: f64) -> f64 {
-    // the last sample lies re above every particle, where m = 0 < half
-    match matter.iter().rposition(|&m| m >= half) {
+/// `y = bottom + k step` fall to `level`; NaN when none reaches it.
+fn crossing(matter: &[f64], bottom: f64, step: f64, level: f64) -> f64 {
+    // the last sample lies re above every particle, where m = 0 < level
+    match matter.iter().rposition(|&m| m >= level) {
         Some(k) if k + 1 < matter.len() => {
             let (above, below) = (matter[k + 1], matter[k]);
-            bottom + step * (k as f64 + (below - half) / (below - above))
+            bottom + step * (k as f64 + (below - level) / (below - above))
         }
         _ => f64::NAN,
     }
 }
 
-/// `m_full` at `x` (module docs): the mean over one d0 along y of the matter a tank's lattice
-/// (src/geometry/tank.rs: columns at `(i + 1/2) d0` between the side walls, rows at
-/// `(j + 1/2) d0`) would put on the line at `x` if it filled every row.
-fn lattice_matter(x: f64, length: f64, kernel: &Wendland, d0: f64) -> f64 {
+/// `m_s` at `x` (module docs): the m of the tank's lattice (src/geometry/tank.rs: columns
+/// at `(i + 1/2) d0` between the side walls, rows at `(k + 1/2) d0` below the surface) on
+/// the line at `x`, at the surface.
+fn lattice_surface_matter(x: f64, length: f64, kernel: &Wendland, d0: f64) -> f64 {
     let columns = (length / d0).round() as i64;
     let nearest = (x / d0).floor() as i64;
     let column_weight: f64 = (nearest - 4..=nearest + 4)
@@ -142,15 +149,8 @@ fn lattice_matter(x: f64, length: f64, kernel: &Wendland, d0: f64) -> f64 {
         .map(|i| window((i as f64 + 0.5) * d0 - x, d0))
         .sum();
     let rows = (kernel.re / d0).ceil() as i64 + 1;
-    let row_sum: f64 = (0..SAMPLES_PER_D0)
-        .map(|k| {
-            let y = (k as f64 + 0.5) * d0 / SAMPLES_PER_D0 as f64;
-            (-rows..=rows)
-                .map(|j| kernel.w(((j as f64 + 0.5) * d0 - y).abs()))
-                .sum::<f64>()
-        })
-        .sum();
-    column_weight * row_sum / SAMPLES_PER_D0 as f64
+    let row_sum: f64 = (0..rows).map(|k| kernel.w((k as f64 + 0.5) * d0)).sum();
+    column_weight * row_sum
 }
 
 #[cfg(test)]
@@ -163,8 +163,8 @@ mod tests {
     const LENGTH: f64 = 0.6;
 
     /// The tank's lattice (src/geometry/tank.rs): `rows` of fluid over the inner length,
-    /// `tops[i]` more rows in column i where given, three floor rows below and three wall
-    /// columns beside, to y = 0.3.
+    /// `extra` more rows in column i for each `(i, extra)` given, three floor rows below and
+    /// three wall columns beside, to y = 0.3; every PND n0 = 1.
     fn tank(rows: i64, extra: &[(i64, i64)]) -> Particles {
         let mut particles = Particles::new();
         let columns = (LENGTH / D0).round() as i64;
@@ -180,15 +180,29 @@ mod tests {
                     continue;
                 };
                 let at = Vector::new((i as f64 + 0.5) * D0, (j as f64 + 0.5) * D0);
-                particles.push(at, Vector::zeros(), kind, particles.len() as u64);
+                let j = particles.push(at, Vector::zeros(), kind, particles.len() as u64);
+                particles.pnd[j] = 1.0;
             }
         }
         particles
     }
 
+    /// The kernel gauge at `x`, fluid counted from n = 0.4 n0 as in a run.
     fn gauge(particles: &Particles, x: f64) -> f64 {
         let kernel = Wendland::new(2.4 * D0);
-        kernel_surface_height(particles, x, LENGTH, &kernel, D0, &SingleRank)
+        kernel_surface_height(particles, x, LENGTH, &kernel, (D0, 0.4), &SingleRank)
+    }
+
+    /// Adds a fluid particle at `at` with PND `pnd` (in n0).
+    fn add(particles: &mut Particles, at: Vector, pnd: f64) -> usize {
+        let j = particles.push(
+            at,
+            Vector::zeros(),
+            ParticleKind::Fluid,
+            1_000_000 + particles.len() as u64,
+        );
+        particles.pnd[j] = pnd;
+        j
     }
 
     #[test]
@@ -196,7 +210,7 @@ mod tests {
         let particles = tank(20, &[]);
         for x in [0.0, 0.0025, 0.005, 0.013, 0.3, 0.597, LENGTH] {
             let read = gauge(&particles, x);
-            assert!((read - 0.2).abs() < 0.01 * D0, "x = {x}: {read}");
+            assert!((read - 0.2).abs() < 0.002 * D0, "x = {x}: {read}");
         }
     }
 
@@ -205,7 +219,7 @@ mod tests {
         for rows in [0, 1, 2] {
             let read = gauge(&tank(rows, &[]), 0.3);
             let want = rows as f64 * D0;
-            assert!((read - want).abs() < 0.01 * D0, "{rows} rows: {read}");
+            assert!((read - want).abs() < 0.002 * D0, "{rows} rows: {read}");
         }
     }
 
@@ -218,21 +232,28 @@ mod tests {
     }
 
     #[test]
-    fn the_gauge_follows_a_rising_top_particle_without_a_jump() {
-        let mut particles = tank(20, &[(29, 1)]);
-        let top = (0..particles.len())
-            .filter(|&j| particles.kind[j] == ParticleKind::Fluid)
-            .max_by(|&a, &b| particles.position[a].y.total_cmp(&particles.position[b].y))
-            .expect("fluid");
-        let mut last = gauge(&particles, 0.3);
-        for _ in 0..10 {
-            particles.position[top].y += 0.05 * D0;
-            let read = gauge(&particles, 0.3);
-            // no step larger than the particle's (as it rises off the surface the reading
-            // first follows it, then falls back towards the flat surface's)
-            assert!((read - last).abs() < 0.05 * D0, "{last} -> {read}");
+    fn a_top_particle_passing_beside_the_gauge_moves_it_without_the_top_gauges_jump() {
+        // one particle on the surface slides from 0.5 d0 to 2 d0 beside the gauge: the
+        // top-particle gauge (within d0) drops by a d0 as it leaves, this one by steps of
+        // a fraction of its 0.05 d0 moves
+        let mut particles = tank(20, &[]);
+        let x = 0.3;
+        let top = add(&mut particles, Vector::new(x + 0.5 * D0, 0.205), 1.0);
+        let top_gauge = |particles: &Particles| {
+            crate::output::probes::column_top(particles, x, D0, 0.0) + 0.5 * D0
+        };
+        let (first_top, mut last) = (top_gauge(&particles), gauge(&particles, x));
+        for _ in 0..30 {
+            particles.position[top].x += 0.05 * D0;
+            let read = gauge(&particles, x);
+            assert!((read - last).abs() < 0.02 * D0, "{last} -> {read}");
             last = read;
         }
+        let top_drop = first_top - top_gauge(&particles);
+        assert!(
+            (top_drop - D0).abs() < 1e-9,
+            "the top-particle gauge fell by {top_drop}"
+        );
     }
 
     #[test]
@@ -244,17 +265,27 @@ mod tests {
                 particles.position[j].x -= 0.2 * D0;
             }
         }
+        // within d0 of the face the window is flat: the same reading, to the last bits
         let read = gauge(&particles, LENGTH);
-        assert!((read - 0.2).abs() < 0.02 * D0, "{read}");
+        let unshifted = gauge(&tank(20, &[]), LENGTH);
+        assert!(
+            (read - unshifted).abs() < 1e-12,
+            "{read} against {unshifted}"
+        );
     }
 
     #[test]
-    fn a_particle_thrown_above_the_surface_is_not_read() {
-        let mut particles = tank(20, &[]);
-        let above = Vector::new(0.3, 0.25);
-        particles.push(above, Vector::zeros(), ParticleKind::Fluid, 99_999);
-        let read = gauge(&particles, 0.3);
-        assert!((read - 0.2).abs() < 0.05 * D0, "{read}");
+    fn particles_thrown_above_the_surface_are_not_read_even_on_a_wall_face() {
+        // a lone particle (n = 0.1 n0 by its own support, here any PND below 0.4) and a pair
+        // side by side (n = 0.19 n0 each), 5 d0 above the surface, mid-tank and on the face
+        for x in [0.3, 0.0] {
+            let mut particles = tank(20, &[]);
+            add(&mut particles, Vector::new(x + 0.5 * D0, 0.25), 0.19);
+            add(&mut particles, Vector::new(x + 1.5 * D0, 0.25), 0.19);
+            add(&mut particles, Vector::new(x + 0.5 * D0, 0.27), 0.1);
+            let read = gauge(&particles, x);
+            assert!((read - 0.2).abs() < 0.002 * D0, "x = {x}: {read}");
+        }
     }
 
     #[test]

@@ -380,7 +380,7 @@ pub fn run(
                         probe.position[0],
                         tank_length,
                         &kernel,
-                        d0,
+                        (d0, 0.4 * n0),
                         &domain,
                     )
                 }
