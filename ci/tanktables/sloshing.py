@@ -2,7 +2,8 @@
 
 Runs cases/sloshing.toml (0.6 x 0.3 m of water, swayed by X = A sin(2 pi t / T), A = 10 mm,
 T = 1.3 s, 4 s) with the Laplacian and d0 substituted, and reads the wall gauges
-(`surface-height`) of probes.csv against the linear solution from rest it carries beside
+(`surface-height`: the case's kernel gauges, and in the as-shipped runs also top-particle
+gauges at the same places) of probes.csv against the linear solution from rest it carries beside
 them (src/scenarios/sloshing.rs): RMSE and correlation of the elevation over the first sway
 period and over the whole run, and the largest crest and deepest trough of each against the
 linear ones. The 5 mm rows (7200 fluid particles) need --full."""
@@ -115,8 +116,9 @@ def sloshing():
               "tanks' stabilisers but their lattice normalisation, at the paper's operator "
               "scale) with the Laplacian and d0 substituted, and with the tanks' "
               "`laplacian_normalisation = \"lattice\"`; wave gauges on the "
-              "left and right walls (`surface-height`, the case's kernel gauges: the height where "
-              "the water summed along the wall's face falls to half the lattice's; as shipped "
+              "left and right walls (`surface-height`, the case's kernel gauges, "
+              "`sampling = \"kernel-average\"`: the height where the water summed along the "
+              "wall's face falls to what the tank's lattice has at its surface; as shipped "
               "also the top-particle gauges, `-top`: the top of the highest fluid particle "
               "within d0 of the wall) against the linear potential-flow solution from rest "
               "(src/scenarios/sloshing.rs), elevation above the still level: RMSE and "
