@@ -16,10 +16,15 @@ CASE = "cases/sloshing.toml"
 DEPTH = 0.3
 PERIOD = 1.3
 RESOLUTIONS = ((0.01, False), (0.005, True))
-# (what the row says, an edit of the case text): as shipped, at the paper's operator scale
-# (the jets'), and with the tanks' lattice normalisation
-VARIANTS = (("as shipped", None),
-            ("lattice normalisation", lambda text: runs.set_normalisation(text, "lattice")))
+# (what the row says, an edit of the case text, the schemes run): as shipped, at the paper's
+# operator scale (the jets'); with the tanks' lattice normalisation; and, CHL only (HL has no
+# C_i), with C_i at its lattice value where the support is partial, which lowered CHL's
+# pressure noise in one-off runs (README "Sloshing")
+VARIANTS = (("as shipped", None, ("hl", "chl")),
+            ("lattice normalisation", lambda text: runs.set_normalisation(text, "lattice"),
+             ("hl", "chl")),
+            ("C_i lattice where partial",
+             lambda text: runs.set_correction_support(text, "lattice-where-partial"), ("chl",)))
 # the case's kernel gauges (sampling = "kernel-average"); the as-shipped runs also carry the
 # top-particle gauges at the same places, for comparison
 GAUGES = ("left", "right")
@@ -71,14 +76,14 @@ def _scatter(times, values, start, end, width=0.05):
 
 def sloshing():
     lines = [
-        "| d0 (mm) | Laplacian's scale | scheme | gauge | RMSE, first period (mm) | correlation | RMSE, 0-4 s (mm) "
+        "| d0 (mm) | variant | scheme | gauge | RMSE, first period (mm) | correlation | RMSE, 0-4 s (mm) "
         "| correlation | highest (mm) (linear) | lowest (mm) (linear) "
         "| p at A: scatter, 0.05-1 s / 1-4 s (Pa) |",
         "|---:|---|---|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     blank = " |" * 7
     for d0, full_only in RESOLUTIONS:
-        for (variant, edit), scheme in ((v, s) for v in VARIANTS for s in ("hl", "chl")):
+        for (variant, edit), scheme in ((v[:2], s) for v in VARIANTS for s in v[2]):
             label = f"| {1000 * d0:g} | {variant} | {scheme.upper()}"
             if full_only and not jets.FULL:
                 lines.append(f"{label} | both | not run (`ci/tables sloshing --full`) |" + blank)
@@ -114,8 +119,9 @@ def sloshing():
     lines += ["", "`cases/sloshing.toml` (a tank 0.6 m long with 0.3 m of water, swayed by "
               "X = A sin(2 pi t / T), A = 10 mm, T = 1.3 s = 1.42 T_1, from rest, 4 s; the "
               "tanks' stabilisers but their lattice normalisation, at the paper's operator "
-              "scale) with the Laplacian and d0 substituted, and with the tanks' "
-              "`laplacian_normalisation = \"lattice\"`; wave gauges on the "
+              "scale) with the Laplacian and d0 substituted, with the tanks' "
+              "`laplacian_normalisation = \"lattice\"`, and (CHL) with `correction_support = "
+              "\"lattice-where-partial\"`; wave gauges on the "
               "left and right walls (`surface-height`, the case's kernel gauges, "
               "`sampling = \"kernel-average\"`: the height where the water summed along the "
               "wall's face falls to what the tank's lattice has at its surface; as shipped "
