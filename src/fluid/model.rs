@@ -91,6 +91,10 @@ impl FluidModel {
                     Laplacian::new(scheme.laplacian, kernel, &lattice)
                         .lattice_normalised(d0, &corrector.reference.chl_corrective)
                 }
+                LaplacianNormalisation::HlScale => {
+                    Laplacian::new(scheme.laplacian, kernel, &lattice)
+                        .at_hl_scale(d0, &corrector.reference.chl_corrective)
+                }
             },
             viscous_laplacian: Laplacian::new(
                 crate::operators::LaplacianScheme::Mps,

@@ -117,6 +117,28 @@ impl Laplacian {
     /// times too large leaves a residual velocity of the order of `2 g dt` in a tank at rest,
     /// which compresses the bottom rows until they blow up (HL and CHL near 0.5 s at rest).
     pub fn lattice_normalised(mut self, d0: f64, corrective: &Matrix) -> Self {
+        self.scale /= self.lattice_scale(d0, corrective);
+        self
+    }
+
+    /// The same scheme at HL's scale on the lattice: [`Laplacian::lattice_normalised`] times
+    /// HL's [`Laplacian::lattice_scale`] (HL itself is unchanged).
+    pub fn at_hl_scale(self, d0: f64, corrective: &Matrix) -> Self {
+        let hl = Laplacian {
+            scheme: LaplacianScheme::Hl,
+            scale: 1.0,
+            ..self
+        };
+        let hl_scale = hl.lattice_scale(d0, corrective);
+        let mut normalised = self.lattice_normalised(d0, corrective);
+        normalised.scale *= hl_scale;
+        normalised
+    }
+
+    /// This operator's scale c on the full regular lattice of spacing d0 with
+    /// `C_i = corrective`: `sum_j a_ij |r_ij|^2 / 2D`, its Laplacian of `|r - r_i|^2` over the
+    /// exact `2D` (HL 3.04, CHL 2.49 at re = 2.4 d0; method.md's lattice table plus 1).
+    pub fn lattice_scale(&self, d0: f64, corrective: &Matrix) -> f64 {
         let m = (self.kernel.re / d0).ceil() as i64;
         let trace = corrective.trace();
         let mut second_moment = 0.0;
@@ -127,8 +149,7 @@ impl Laplacian {
                 second_moment += self.pair_coefficient(&r_ij, corrective, trace) * r2;
             }
         }
-        self.scale *= 2.0 * DIM as f64 / second_moment;
-        self
+        second_moment / (2.0 * DIM as f64)
     }
 
     /// `a_ij` for the pair vector `r_ij = r_j - r_i` (`0 < |r_ij|`), with C_i and `tr C_i`
@@ -244,6 +265,31 @@ mod tests {
     fn lattice_table_at_re_9_6() {
         if DIM == 2 {
             assert_table(9.6, [0.000, 1.049, 1.500, 1.000, 0.000]);
+        }
+    }
+
+    #[test]
+    fn at_hl_scale_every_scheme_has_hls_lattice_scale_and_hl_is_unchanged() {
+        let kernel = Wendland::new(2.4);
+        let lattice = LatticeConstants::from_lattice(&kernel, 1.0);
+        let corrector = Corrector::new(kernel, &lattice, CorrectionCriteria::default());
+        let c0 = corrector.reference.chl_corrective;
+        let hl = Laplacian::new(LaplacianScheme::Hl, kernel, &lattice);
+        let hl_scale = hl.lattice_scale(1.0, &c0);
+        if DIM == 2 {
+            assert!(
+                (hl_scale - 3.043).abs() < 1e-3,
+                "HL's lattice scale {hl_scale}"
+            );
+        }
+        assert!((hl.at_hl_scale(1.0, &c0).scale - 1.0).abs() < 1e-12);
+        for scheme in LaplacianScheme::ALL {
+            let at_hl = Laplacian::new(scheme, kernel, &lattice).at_hl_scale(1.0, &c0);
+            let scale = at_hl.lattice_scale(1.0, &c0);
+            assert!(
+                (scale - hl_scale).abs() < 1e-9 * hl_scale,
+                "{scheme:?}: {scale}"
+            );
         }
     }
 
