@@ -117,7 +117,7 @@ impl Laplacian {
     /// times too large leaves a residual velocity of the order of `2 g dt` in a tank at rest,
     /// which compresses the bottom rows until they blow up (HL and CHL near 0.5 s at rest).
     pub fn lattice_normalised(mut self, d0: f64, corrective: &Matrix) -> Self {
-        self.scale /= self.lattice_scale(d0, corrective);
+        self.scale *= 2.0 * DIM as f64 / self.lattice_second_moment(d0, corrective);
         self
     }
 
@@ -139,6 +139,11 @@ impl Laplacian {
     /// `C_i = corrective`: `sum_j a_ij |r_ij|^2 / 2D`, its Laplacian of `|r - r_i|^2` over the
     /// exact `2D` (HL 3.04, CHL 2.49 at re = 2.4 d0; method.md's lattice table plus 1).
     pub fn lattice_scale(&self, d0: f64, corrective: &Matrix) -> f64 {
+        self.lattice_second_moment(d0, corrective) / (2.0 * DIM as f64)
+    }
+
+    /// `sum_j a_ij |r_ij|^2` at the centre of the full regular lattice (`2D` when exact).
+    fn lattice_second_moment(&self, d0: f64, corrective: &Matrix) -> f64 {
         let m = (self.kernel.re / d0).ceil() as i64;
         let trace = corrective.trace();
         let mut second_moment = 0.0;
@@ -149,7 +154,7 @@ impl Laplacian {
                 second_moment += self.pair_coefficient(&r_ij, corrective, trace) * r2;
             }
         }
-        second_moment / (2.0 * DIM as f64)
+        second_moment
     }
 
     /// `a_ij` for the pair vector `r_ij = r_j - r_i` (`0 < |r_ij|`), with C_i and `tr C_i`
