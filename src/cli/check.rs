@@ -8,8 +8,7 @@ use crate::domain::{AxisRule, Bisection};
 use crate::fluid::FluidModel;
 use crate::geometry::InitialParticles;
 use crate::kernel::Wendland;
-use crate::output::probes::column_top;
-use crate::output::wave_gauge::kernel_surface_height;
+use crate::output::probes::gauge_height;
 use crate::particles::{ParticleKind, Particles, Vector};
 use crate::scenarios::diffusion;
 use std::collections::BTreeMap;
@@ -57,44 +56,29 @@ fn short(x: f64) -> String {
 /// fluid and wall particles within `re`; for a wave gauge, the surface it reads.
 fn sampled_at_start(probe: &Probe, case: &Case, initial: &InitialParticles, re: f64) -> String {
     let point = Vector::new(probe.position[0], probe.position[1]);
-    if probe.quantity == ProbeQuantity::SurfaceHeight
-        && probe.sampling == ProbeSampling::KernelAverage
-    {
+    if probe.quantity == ProbeQuantity::SurfaceHeight {
         let length = case.geometry.as_tank().map_or(f64::NAN, |tank| tank.length);
-        let kernel = Wendland::new(re);
-        let height = kernel_surface_height(
+        // every fluid particle: the initial PND is not computed, and nothing is thrown off
+        let height = gauge_height(
+            probe,
             &initial.particles,
-            point.x,
-            length,
-            &kernel,
-            // every fluid particle: the initial PND is not computed, and nothing is thrown off
+            (length, &Wendland::new(re)),
             (initial.d0, f64::NEG_INFINITY),
             &SingleRank,
         );
-        return if height.is_finite() {
-            format!(
-                "reads the kernel-smoothed surface at x = {} at y = {} m at t = 0",
-                short(point.x),
+        let kernel_gauge = probe.sampling == ProbeSampling::KernelAverage;
+        let x = short(point.x);
+        return match (height.is_finite(), kernel_gauge) {
+            (true, true) => format!(
+                "reads the kernel-smoothed surface at x = {x} at y = {} m at t = 0",
                 short(height)
-            )
-        } else {
-            format!(
-                "no fluid or floor within 3 d0 of x = {} at t = 0",
-                short(point.x)
-            )
-        };
-    }
-    if probe.quantity == ProbeQuantity::SurfaceHeight {
-        // no PND floor: the initial particles' PND is not computed, and nothing is thrown off
-        let top = column_top(&initial.particles, point.x, initial.d0, f64::NEG_INFINITY);
-        return if top.is_finite() {
-            format!(
-                "reads the surface within d0 of x = {} at y = {} m at t = 0",
-                short(point.x),
-                short(top + 0.5 * initial.d0)
-            )
-        } else {
-            format!("no fluid within d0 of x = {} at t = 0", short(point.x))
+            ),
+            (true, false) => format!(
+                "reads the surface within d0 of x = {x} at y = {} m at t = 0",
+                short(height)
+            ),
+            (false, true) => format!("no fluid or floor within 3 d0 of x = {x} at t = 0"),
+            (false, false) => format!("no fluid within d0 of x = {x} at t = 0"),
         };
     }
     let (what, accept): (&str, fn(ParticleKind) -> bool) = match probe.sampling {

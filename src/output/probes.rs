@@ -33,6 +33,7 @@
 use crate::case::{Probe, ProbeQuantity, ProbeSampling};
 use crate::domain::{nearest_candidate, Candidate, Domain};
 use crate::kernel::Wendland;
+use crate::output::wave_gauge::kernel_surface_height;
 use crate::particles::{ParticleKind, Particles, Vector};
 use nalgebra::{Matrix3, Vector3};
 
@@ -61,18 +62,45 @@ pub fn column_top(particles: &Particles, x: f64, d0: f64, min_pnd: f64) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
-/// The `surface-height` probe at `x` (collective): the top, `y_j + d0/2`, of the highest
-/// fluid particle with `|x_j - x| < d0` and `n_j >= 0.4 n0` over every rank (owned
+/// The PND (in n0) from which a fluid particle counts for a wave gauge: particles thrown off
+/// the surface have at most a neighbour or two (a pair at d0 has n = 0.19 n0), while the
+/// surface's own particles have about half a full support.
+pub const GAUGE_MIN_PND_RATIO: f64 = 0.4;
+
+/// The top-particle `surface-height` gauge at `x` (collective): the top, `y_j + d0/2`, of the
+/// highest fluid particle with `|x_j - x| < d0` and `n_j >= min_pnd` over every rank (owned
 /// particles only, so each counts once); NaN where no particle qualifies (a dry column).
-/// The PND floor keeps out particles thrown off the surface, which have at most a
-/// neighbour or two (a pair at d0 has n = 0.19 n0), while the surface's own particles
-/// have about half a full support.
-pub fn surface_height(particles: &Particles, x: f64, d0: f64, n0: f64, domain: &dyn Domain) -> f64 {
-    let highest = domain.max(column_top(particles, x, d0, 0.4 * n0));
+pub fn surface_height(
+    particles: &Particles,
+    x: f64,
+    d0: f64,
+    min_pnd: f64,
+    domain: &dyn Domain,
+) -> f64 {
+    let highest = domain.max(column_top(particles, x, d0, min_pnd));
     if highest.is_finite() {
         highest + 0.5 * d0
     } else {
         f64::NAN
+    }
+}
+
+/// A `surface-height` probe's reading (collective), by its sampling: the kernel gauge
+/// ([`kernel_surface_height`], `kernel-average`) or the top particle ([`surface_height`]),
+/// fluid counted from `n_j >= min_pnd` (`GAUGE_MIN_PND_RATIO n0` in a run), in a tank of
+/// inner length `tank_length`.
+pub fn gauge_height(
+    probe: &Probe,
+    particles: &Particles,
+    (tank_length, kernel): (f64, &Wendland),
+    (d0, min_pnd): (f64, f64),
+    domain: &dyn Domain,
+) -> f64 {
+    let x = probe.position[0];
+    if probe.sampling == ProbeSampling::KernelAverage {
+        kernel_surface_height(particles, x, tank_length, kernel, (d0, min_pnd), domain)
+    } else {
+        surface_height(particles, x, d0, min_pnd, domain)
     }
 }
 

@@ -68,7 +68,7 @@ fn window(dx: f64, d0: f64) -> f64 {
 
 /// The kernel gauge's surface height (m) on the vertical line at `x` in a tank of inner
 /// length `length` (collective; module docs), counting the fluid particles with
-/// `n_j >= min_fluid_pnd` (0.4 n0 in a run). NaN when no matter on the line reaches `m_s`.
+/// `n_j >= min_fluid_pnd` (`GAUGE_MIN_PND_RATIO n0` in a run, src/output/probes.rs). NaN when no matter on the line reaches `m_s`.
 pub fn kernel_surface_height(
     particles: &Particles,
     x: f64,
@@ -190,7 +190,8 @@ mod tests {
     /// The kernel gauge at `x`, fluid counted from n = 0.4 n0 as in a run.
     fn gauge(particles: &Particles, x: f64) -> f64 {
         let kernel = Wendland::new(2.4 * D0);
-        kernel_surface_height(particles, x, LENGTH, &kernel, (D0, 0.4), &SingleRank)
+        let min_pnd = crate::output::probes::GAUGE_MIN_PND_RATIO; // n0 = 1 here
+        kernel_surface_height(particles, x, LENGTH, &kernel, (D0, min_pnd), &SingleRank)
     }
 
     /// Adds a fluid particle at `at` with PND `pnd` (in n0).

@@ -41,10 +41,9 @@ use crate::fluid::{FluidModel, ProjectionStep, StepFailure};
 use crate::geometry::build_on_first_rank;
 use crate::geometry::summary::SpeedLimit;
 use crate::output::dump::{write_dump, write_particles_csv};
-use crate::output::probes::{sample, surface_height};
+use crate::output::probes::{gauge_height, sample, GAUGE_MIN_PND_RATIO};
 use crate::output::progress::{Progress, StepFigures};
 use crate::output::vtk::{rebase_pvd_entries, write_pvd, write_snapshot, SnapshotFields};
-use crate::output::wave_gauge::kernel_surface_height;
 use crate::particles::{ParticleKind, Particles};
 use crate::timing::PhaseTimes;
 use mpi::topology::SimpleCommunicator;
@@ -374,19 +373,13 @@ pub fn run(
             }
             let surface = projection.surface_flags();
             series.record(case, t, |probe| match probe.quantity {
-                ProbeQuantity::SurfaceHeight if probe.sampling == ProbeSampling::KernelAverage => {
-                    kernel_surface_height(
-                        &particles,
-                        probe.position[0],
-                        tank_length,
-                        &kernel,
-                        (d0, 0.4 * n0),
-                        &domain,
-                    )
-                }
-                ProbeQuantity::SurfaceHeight => {
-                    surface_height(&particles, probe.position[0], d0, n0, &domain)
-                }
+                ProbeQuantity::SurfaceHeight => gauge_height(
+                    probe,
+                    &particles,
+                    (tank_length, &kernel),
+                    (d0, GAUGE_MIN_PND_RATIO * n0),
+                    &domain,
+                ),
                 _ => sample(probe, &particles, surface, &kernel, n0, &domain)
                     .map_or(f64::NAN, |(_, v)| v),
             });
