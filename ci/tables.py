@@ -18,8 +18,9 @@ changed (the binary or a case file).
 Usage: ci/tables.py [--check] [--full] [NAME ...]  (default: every table with markers in README.md)
   --check   regenerate, but only report whether README.md is up to date (exit 1 if not)
   --full    also the slow runs: table1's d0 = 2.5 mm rows, the jets-fine, jets-fine-noise,
-            jets-fine-seeds, jets-fig14-seeds, jets-impact and jets-impact-seeds tables,
-            jets-surface's and sloshing's finer rows (off by default). Without --full these rows are
+            jets-fine-seeds, jets-fine-scale, jets-fig14-seeds, jets-impact and
+            jets-impact-seeds tables, jets-surface's and sloshing's finer rows (off by
+            default). Without --full these rows are
             not run: each keeps the README's row at its place (if their leading cells
             agree; a table made only with --full is kept whole), so neither a rewrite nor
             --check touches them, and both say how many rows and tables they left as they
@@ -41,6 +42,7 @@ from tanktables import jets as jet_tables
 from tanktables import noise_scale as noise_scale_tables
 from tanktables import overview as overview_table
 from tanktables import sloshing as sloshing_table
+from tanktables import sloshing_noise as sloshing_noise_table
 from tanktables import surface as surface_tables
 from tanktables import tables as tank_tables
 
@@ -138,6 +140,7 @@ TABLES = {
     "jets-fine-noise": jet_tables.jets_fine_noise,
     "jets-seeds": jet_tables.jets_seeds,
     "jets-fine-seeds": jet_tables.jets_fine_seeds,
+    "jets-fine-scale": jet_tables.jets_fine_scale,
     "jets-fig14-seeds": jet_tables.jets_fig14_seeds,
     "noise-scale": noise_scale_tables.noise_scale,
     "jets-collisions": collision_tables.jets_collisions,
@@ -146,6 +149,7 @@ TABLES = {
     "jets-surface": surface_tables.jets_surface,
     "drop": drop_table.drop,
     "sloshing": sloshing_table.sloshing,
+    "sloshing-noise": sloshing_noise_table.sloshing_noise,
     "decomposition": decomposition_table.decomposition,
     # made last, from the README's other tables as they stand then (see main)
     "overview": overview_table.overview,

@@ -40,6 +40,11 @@ CONFIGURATIONS = [
     ("standard MPS (`mps`)", "mps", [], "mps"),
     ("HL, lattice normalisation", "hl", jets.LATTICE_NORMALISATION[1], "normalised"),
     ("CHL, lattice normalisation", "chl", jets.LATTICE_NORMALISATION[1], "normalised"),
+    # HL's factor under hl-scale is (2D / m) (m / 2D) = 1 - 1.1e-16 in floating point: the row
+    # shows how far a change in the last bit moves each seed's chaotic run.
+    ("HL at HL's scale (`hl-scale`, HL's factor 1 - 1e-16)", "hl", jets.HL_SCALE[1], "hl"),
+    ("CHL at HL's scale (`hl-scale`)", "chl", jets.HL_SCALE[1], "hl"),
+    ("CHL without eq. 25 at HL's scale", "chl-no-eq25", jets.HL_SCALE[1], "hl"),
 ]
 
 
@@ -122,7 +127,9 @@ def noise_scale():
             + f"| {mean:.0f} | {mean / reference[1]:.2f} | {per_seed} "
             f"| {sum(steadies) / len(steadies):.0f} |")
     lines += ["", f"`{jets.NOISE_CASE}` (§4.4, d0 = 10 mm, to 0.8 s) with only the Laplacian (and "
-              "for the last two rows `laplacian_normalisation = \"lattice\"`) substituted, over "
+              "its scale: `laplacian_normalisation = \"lattice\"`, every operator exact on the "
+              "lattice, or `\"hl-scale\"`, every operator at HL's lattice scale, not the paper's) "
+              "substituted, over "
               f"the seeds {', '.join(map(str, jets.SEEDS))} of its perturbation; noise: standard "
               "deviation of the pressure at D about its steady value (0.56-0.8 s). c: the "
               "operator's sum_j a_ij |r_ij|^2 / 4 at the centre of the full lattice "
