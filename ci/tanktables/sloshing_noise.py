@@ -2,7 +2,8 @@
 `ci/tables sloshing-noise` (README "Sloshing", "Where CHL's pressure noise comes from").
 
 Runs cases/sloshing.toml at d0 = 10 mm (4 s) with only the Laplacian, and its scale
-(`laplacian_normalisation`), substituted, and a pressure probe B added at mid-depth in the
+(`laplacian_normalisation`), substituted (in three rows also the collision distance: CHL's
+pair coefficient and HL's part below it), and a pressure probe B added at mid-depth in the
 middle of the tank (x = 0.3 m, y = 0.15 m, the nearest fluid particle) beside the case's probe
 A (the floor's centre, its wall particle). The noise is the scatter of the samples (every
 5 ms) about their centred 50 ms moving mean (as the sloshing table's): blind to the sloshing's
@@ -16,9 +17,9 @@ from . import noise_scale, runs, sloshing
 
 D0 = 0.01
 PROBE_B = '[[probes]]\nname = "B"\nposition = [0.3, 0.15]\nquantity = "pressure"\n\n'
-# Pairs kept 0.9 d0 apart (0.8 as shipped): where CHL's pair coefficient is within 2 % of HL's
-# relative to their lattice values (the jets-collisions table's second column), while closer
-# in HL's falls to 0 and CHL's does not (README "Do the collisions hide CHL's advantage?").
+# Pairs kept 0.9 d0 apart (0.8 as shipped): where CHL's pair coefficient (C_i at its lattice
+# value) is within 2 % of HL's (the jets-collisions table's second column), while closer in
+# HL's falls to 0 and CHL's does not (README "Do the collisions hide CHL's advantage?").
 def _collisions_at_0_9(text):
     return runs._one(text, r"^\[scheme\.collision\]$", "[scheme.collision]\ndistance_over_d0 = 0.9",
                      "`[scheme.collision]`")
@@ -77,10 +78,10 @@ def sloshing_noise():
                      + " | ".join(f"{s:.0f}" for s in scatters)
                      + f" | {gauges[0]:.2f} / {gauges[1]:.2f} |")
     lines += ["", f"`{sloshing.CASE}` at d0 = {1000 * D0:g} mm (4 s) with only the Laplacian "
-              "and its scale substituted (and in the last three rows the collision distance, "
-              "0.9 d0 for the shipped 0.8) (`laplacian_normalisation = \"hl-scale\"`: the "
+              "and its scale substituted (`laplacian_normalisation = \"hl-scale\"`: the "
               "operator at HL's lattice scale, 3.04 times the exact Laplacian, not the "
-              "paper's), and a probe B added at mid-depth in the middle (x = 0.3 m, "
+              "paper's), in the last three rows also the collision distance (0.9 d0 for the "
+              "shipped 0.8), and a probe B added at mid-depth in the middle (x = 0.3 m, "
               "y = 0.15 m, the nearest fluid particle); A is the floor's centre (its wall "
               "particle; rho g h = 2943 Pa at rest). Scatter: the rms of the samples (every "
               "5 ms) about their centred 50 ms moving mean, up to the first large run-up on "
