@@ -41,9 +41,7 @@ def pair_coefficient_ratio(distance_over_d0):
 def _edits(distance):
     if distance == SHIPPED:
         return "as-shipped", []
-    return (f"collision-{distance:g}",
-            [(r"^\[scheme\.collision\].*$",
-              f"[scheme.collision]\ndistance_over_d0 = {distance:g}")])
+    return f"collision-{distance:g}", [runs.collision_distance_edit(distance)]
 
 
 def _rows(case, d0, distances, seeds):

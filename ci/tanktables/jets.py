@@ -127,9 +127,9 @@ DUMMIES_AT_WALL_LABEL = "dummies at the nearest wall particle's pressure"
 LATTICE_NORMALISATION = ("with the tanks' lattice normalisation",
                          [(r'^laplacian_normalisation = "none"',
                            'laplacian_normalisation = "lattice"')])
-# Each Laplacian at HL's lattice scale (not the paper's: CHL's operator times 1.22, HL unchanged),
-# to compare the two operators' shapes at one scale without the lattice normalisation's
-# overcorrection (src/fluid/model.rs, `LaplacianNormalisation::HlScale`).
+# Each Laplacian at HL's lattice scale (not the paper's: CHL's operator times 1.22, HL's times 1
+# but for the last bit), to compare the two operators' shapes at one scale without the lattice
+# normalisation's overcorrection (src/fluid/model.rs, `LaplacianNormalisation::HlScale`).
 HL_SCALE = ("both Laplacians at HL's scale (`laplacian_normalisation = \"hl-scale\"`)",
             [(r'^laplacian_normalisation = "none"', 'laplacian_normalisation = "hl-scale"')])
 INFLOW_ZERO_PMIN = ("inflow held at p = 0, no collisions, `mps-pmin` gradient",
@@ -171,9 +171,8 @@ NOISE_VARIANTS = [
        "[scheme.shifting]\nspeed_floor = 0.1\ncoefficient = 6.0\nmax_shift_over_d0 = 0.2\n\n"
        "[scheme.collision]")]),
     ("dt_max = 1e-4 s", [(r"^dt_max = 2e-4", "dt_max = 1e-4")]),
-    ("collisions at 0.9 d0", [(r"^\[scheme\.collision\].*$", "[scheme.collision]\ndistance_over_d0 = 0.9")]),
-    ("collisions at 0.65 d0",
-     [(r"^\[scheme\.collision\].*$", "[scheme.collision]\ndistance_over_d0 = 0.65")]),
+    ("collisions at 0.9 d0", [runs.collision_distance_edit(0.9)]),
+    ("collisions at 0.65 d0", [runs.collision_distance_edit(0.65)]),
     # the collisions' reason: is it the p = 0 of surface-flagged wall particles, or GC's
     # gradient (p_j - p_i: not repulsive) that lets the sheet through the plate without them?
     ("no collisions, walls free surface only where dry", [DRY_WALLS_NO_COLLISIONS]),

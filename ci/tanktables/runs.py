@@ -109,6 +109,13 @@ def set_dummies_at_wall_pressure(text):
     return _one(text, *DUMMIES_AT_WALL_PRESSURE, '`gradient = "gc"`')
 
 
+def collision_distance_edit(distance_over_d0):
+    """The line edit (pattern, replacement) that sets `[scheme.collision] distance_over_d0`
+    (the case files leave it at its default, 0.8)."""
+    return (r"^\[scheme\.collision\].*$",
+            f"[scheme.collision]\ndistance_over_d0 = {distance_over_d0:g}")
+
+
 def drop_collision(text):
     """Removes the [scheme.collision] table (its header and the comment lines under it)."""
     return _one(text, r"^\[scheme\.collision\].*\n(?:#.*\n)*", "", "`[scheme.collision]`")

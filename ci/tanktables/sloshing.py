@@ -34,11 +34,16 @@ _TOP_PROBES = "".join(
     for name, x in (("left", 0.0), ("right", 0.6)))
 
 
-def _with_top_gauges(text):
-    """The case text with top-particle gauges beside its kernel ones, before probe A."""
+def with_probes_before_a(text, probes):
+    """The case text with the `[[probes]]` tables `probes` inserted before its probe A."""
     anchor = '[[probes]]\nname = "A"'
     assert anchor in text, "cases/sloshing.toml's probe A"
-    return text.replace(anchor, _TOP_PROBES + anchor)
+    return text.replace(anchor, probes + anchor)
+
+
+def _with_top_gauges(text):
+    """The case text with top-particle gauges beside its kernel ones, before probe A."""
+    return with_probes_before_a(text, _TOP_PROBES)
 
 
 def _columns(run_dir):

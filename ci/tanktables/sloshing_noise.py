@@ -21,8 +21,7 @@ PROBE_B = '[[probes]]\nname = "B"\nposition = [0.3, 0.15]\nquantity = "pressure"
 # value) is within 2 % of HL's (the jets-collisions table's second column), while closer in
 # HL's falls to 0 and CHL's does not (README "Do the collisions hide CHL's advantage?").
 def _collisions_at_0_9(text):
-    return runs._one(text, r"^\[scheme\.collision\]$", "[scheme.collision]\ndistance_over_d0 = 0.9",
-                     "`[scheme.collision]`")
+    return runs._one(text, *runs.collision_distance_edit(0.9), "`[scheme.collision]`")
 
 
 # (label, Laplacian, laplacian_normalisation, scale key for c, another edit or None)
@@ -42,12 +41,6 @@ CONFIGURATIONS = [
 WINDOWS = ((0.05, 1.4), (1.0, None))   # None: the run's end
 
 
-def _with_probe_b(text):
-    anchor = '[[probes]]\nname = "A"'
-    assert anchor in text, "cases/sloshing.toml's probe A"
-    return text.replace(anchor, PROBE_B + anchor)
-
-
 def sloshing_noise():
     _, scales = noise_scale.lattice_scales()
     lines = [
@@ -58,7 +51,7 @@ def sloshing_noise():
     ]
     for label, scheme, normalisation, key, edit in CONFIGURATIONS:
         text = runs.set_d0(runs.set_laplacian(runs.case_text(sloshing.CASE), scheme), D0)
-        text = _with_probe_b(runs.set_normalisation(text, normalisation))
+        text = sloshing.with_probes_before_a(runs.set_normalisation(text, normalisation), PROBE_B)
         if edit is not None:
             text = edit(text)
         tag = f"sloshing-noise-{scheme}-{normalisation}" + ("-collisions-0.9" if edit else "")
