@@ -40,9 +40,6 @@ CONFIGURATIONS = [
     ("standard MPS (`mps`)", "mps", [], "mps"),
     ("HL, lattice normalisation", "hl", jets.LATTICE_NORMALISATION[1], "normalised"),
     ("CHL, lattice normalisation", "chl", jets.LATTICE_NORMALISATION[1], "normalised"),
-    # HL's factor under hl-scale is (2D / m) (m / 2D) = 1 - 1.1e-16 in floating point: the row
-    # shows how far a change in the last bit moves each seed's chaotic run.
-    ("HL at HL's scale (`hl-scale`, HL's factor 1 - 1e-16)", "hl", jets.HL_SCALE[1], "hl"),
     ("CHL at HL's scale (`hl-scale`)", "chl", jets.HL_SCALE[1], "hl"),
     ("CHL without eq. 25 at HL's scale", "chl-no-eq25", jets.HL_SCALE[1], "hl"),
 ]

@@ -122,8 +122,13 @@ impl Laplacian {
     }
 
     /// The same scheme at HL's scale on the lattice: [`Laplacian::lattice_normalised`] times
-    /// HL's [`Laplacian::lattice_scale`] (HL itself is unchanged).
+    /// HL's [`Laplacian::lattice_scale`]. HL itself is returned as it is: its factor, so
+    /// computed, is `(2D / m) (m / 2D)`, which rounds to `1 - 1.1e-16`, and that last bit alone
+    /// moved a §4.4 jet's noise at D by 1-2 % (README, the noise-scale table).
     pub fn at_hl_scale(self, d0: f64, corrective: &Matrix) -> Self {
+        if self.scheme == LaplacianScheme::Hl {
+            return self;
+        }
         let hl = Laplacian {
             scheme: LaplacianScheme::Hl,
             scale: 1.0,
@@ -287,7 +292,11 @@ mod tests {
                 "HL's lattice scale {hl_scale}"
             );
         }
-        assert!((hl.at_hl_scale(1.0, &c0).scale - 1.0).abs() < 1e-12);
+        assert_eq!(
+            hl.at_hl_scale(1.0, &c0).scale,
+            1.0,
+            "HL is unchanged, to the last bit"
+        );
         for scheme in LaplacianScheme::ALL {
             let at_hl = Laplacian::new(scheme, kernel, &lattice).at_hl_scale(1.0, &c0);
             let scale = at_hl.lattice_scale(1.0, &c0);
