@@ -110,10 +110,18 @@ def set_dummies_at_wall_pressure(text):
 
 
 def collision_distance_edit(distance_over_d0):
-    """The line edit (pattern, replacement) that sets `[scheme.collision] distance_over_d0`
-    (the case files leave it at its default, 0.8)."""
-    return (r"^\[scheme\.collision\].*$",
+    """The line edit (pattern, replacement) that sets `[scheme.collision] distance_over_d0`:
+    the table's header and the `distance_over_d0` line right under it where the case has one
+    (cases/sloshing.toml's 0.9; the others leave it at its default, 0.8)."""
+    return (r"^\[scheme\.collision\].*(?:\ndistance_over_d0\s*=.*)?$",
             f"[scheme.collision]\ndistance_over_d0 = {distance_over_d0:g}")
+
+
+def default_collision_distance_edit():
+    """The line edit that leaves `[scheme.collision] distance_over_d0` at its default, 0.8
+    (removes the line right under the header where the case has one): the run the same,
+    and so the same cache entry, as a case that never set it."""
+    return collision_distance_edit(0.8)[0], "[scheme.collision]"
 
 
 def drop_collision(text):

@@ -16,11 +16,28 @@ CASE = "cases/sloshing.toml"
 DEPTH = 0.3
 PERIOD = 1.3
 RESOLUTIONS = ((0.01, False), (0.005, True))
+
+
+def collision_edit(distance_over_d0):
+    """The line edit that sets the case's collision distance; at the default, 0.8 d0 (the
+    other cases'), by leaving it unset, as the case's runs before it shipped 0.9 d0."""
+    if distance_over_d0 == 0.8:
+        return runs.default_collision_distance_edit()
+    return runs.collision_distance_edit(distance_over_d0)
+
+
+def _at_0_8_with_top_gauges(text):
+    edited = runs._one(text, *collision_edit(0.8), "`[scheme.collision]`")
+    return _with_top_gauges(edited)
+
+
 # (what the row says, an edit of the case text, the schemes run): as shipped, at the paper's
-# operator scale (the jets'); with the tanks' lattice normalisation; and, CHL only (HL has no
-# C_i), with C_i at its lattice value where the support is partial, which lowered CHL's
-# pressure noise in one-off runs (README "Sloshing")
+# operator scale (the jets'), with the collisions at 0.9 d0; with them at the other cases'
+# 0.8 d0 (as the case shipped before); with the tanks' lattice normalisation; and, CHL only
+# (HL has no C_i), with C_i at its lattice value where the support is partial, which lowered
+# CHL's pressure noise in one-off runs (README "Sloshing")
 VARIANTS = (("as shipped", None, ("hl", "chl")),
+            ("collisions at 0.8 d0", _at_0_8_with_top_gauges, ("hl", "chl")),
             ("lattice normalisation", lambda text: runs.set_normalisation(text, "lattice"),
              ("hl", "chl")),
             ("C_i lattice where partial",
@@ -109,7 +126,8 @@ def sloshing():
             pressure = columns["A.pressure"]
             scatter = (f"{_scatter(times, pressure, 0.05, 1.0):.0f} / "
                        f"{_scatter(times, pressure, 1.0, times[-1]):.0f}")
-            for gauge in GAUGES + (TOP_GAUGES if edit is None else ()):
+            tops = tuple(g for g in TOP_GAUGES if f"{g}.surface-height" in columns)
+            for gauge in GAUGES + tops:
                 run = columns[f"{gauge}.surface-height"]
                 exact = columns[f"{gauge}.analytic"]
                 first = _fit(times, run, exact, PERIOD)
@@ -124,13 +142,14 @@ def sloshing():
     lines += ["", "`cases/sloshing.toml` (a tank 0.6 m long with 0.3 m of water, swayed by "
               "X = A sin(2 pi t / T), A = 10 mm, T = 1.3 s = 1.42 T_1, from rest, 4 s; the "
               "tanks' stabilisers but their lattice normalisation, at the paper's operator "
-              "scale) with the Laplacian and d0 substituted, with the tanks' "
+              "scale, the collisions at 0.9 d0) with the Laplacian and d0 substituted, with the "
+              "collisions at the other cases' 0.8 d0 (as the case shipped before), with the tanks' "
               "`laplacian_normalisation = \"lattice\"`, and (CHL) with `correction_support = "
               "\"lattice-where-partial\"`; wave gauges on the "
               "left and right walls (`surface-height`, the case's kernel gauges, "
               "`sampling = \"kernel-average\"`: the height where the water summed along the "
-              "wall's face falls to what the tank's lattice has at its surface; as shipped "
-              "also the top-particle gauges, `-top`: the top of the highest fluid particle "
+              "wall's face falls to what the tank's lattice has at its surface; as shipped and "
+              "at 0.8 d0 also the top-particle gauges, `-top`: the top of the highest fluid particle "
               "within d0 of the wall) against the linear potential-flow solution from rest "
               "(src/scenarios/sloshing.rs), elevation above the still level: RMSE and "
               "correlation over the first sway period (t <= 1.3 s) and the whole run, the "

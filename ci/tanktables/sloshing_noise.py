@@ -2,8 +2,9 @@
 `ci/tables sloshing-noise` (README "Sloshing", "Where CHL's pressure noise comes from").
 
 Runs cases/sloshing.toml at d0 = 10 mm (4 s) with only the Laplacian, and its scale
-(`laplacian_normalisation`), substituted (in three rows also the collision distance: CHL's
-pair coefficient and HL's part below it), and a pressure probe B added at mid-depth in the
+(`laplacian_normalisation`), substituted, each at the case's collision distance (0.9 d0) and
+at the other cases' 0.8 d0 (closer in than 0.9 d0 HL's pair coefficient falls to 0 and CHL's
+does not), and a pressure probe B added at mid-depth in the
 middle of the tank (x = 0.3 m, y = 0.15 m, the nearest fluid particle) beside the case's probe
 A (the floor's centre, its wall particle). The noise is the scatter of the samples (every
 5 ms) about their centred 50 ms moving mean (as the sloshing table's): blind to the sloshing's
@@ -17,26 +18,23 @@ from . import noise_scale, runs, sloshing
 
 D0 = 0.01
 PROBE_B = '[[probes]]\nname = "B"\nposition = [0.3, 0.15]\nquantity = "pressure"\n\n'
-# Pairs kept 0.9 d0 apart (0.8 as shipped): where CHL's pair coefficient (C_i at its lattice
-# value) is within 2 % of HL's (the jets-collisions table's second column), while closer in
-# HL's falls to 0 and CHL's does not (README "Do the collisions hide CHL's advantage?").
-def _collisions_at_0_9(text):
-    return runs._one(text, *runs.collision_distance_edit(0.9), "`[scheme.collision]`")
+# The collision distances: the case's 0.9 d0, where CHL's pair coefficient (C_i at its lattice
+# value) is within 2 % of HL's (the jets-collisions table's second column), and the other
+# cases' 0.8 d0, closer in than which HL's falls to 0 and CHL's does not (README "Do the
+# collisions hide CHL's advantage?")
+DISTANCES = (0.9, 0.8)
+SHIPPED_DISTANCE = 0.9
 
-
-# (label, Laplacian, laplacian_normalisation, scale key for c, another edit or None)
+# (label, Laplacian, laplacian_normalisation, scale key for c)
 CONFIGURATIONS = [
-    ("HL (as shipped)", "hl", "none", "hl", None),
-    ("CHL (as shipped)", "chl", "none", "chl", None),
-    ("CHL without eq. 25 (`chl-no-eq25`)", "chl-no-eq25", "none", "chl-no-eq25", None),
+    ("HL", "hl", "none", "hl"),
+    ("CHL", "chl", "none", "chl"),
+    ("CHL without eq. 25 (`chl-no-eq25`)", "chl-no-eq25", "none", "chl-no-eq25"),
     ("CHL's Hessian term alone (`chl-hessian-only`)", "chl-hessian-only", "none",
-     "chl-hessian-only", None),
-    ("standard MPS (`mps`)", "mps", "none", "mps", None),
-    ("CHL at HL's scale (`hl-scale`)", "chl", "hl-scale", "hl", None),
-    ("CHL without eq. 25 at HL's scale", "chl-no-eq25", "hl-scale", "hl", None),
-    ("HL, collisions at 0.9 d0", "hl", "none", "hl", _collisions_at_0_9),
-    ("CHL, collisions at 0.9 d0", "chl", "none", "chl", _collisions_at_0_9),
-    ("CHL at HL's scale, collisions at 0.9 d0", "chl", "hl-scale", "hl", _collisions_at_0_9),
+     "chl-hessian-only"),
+    ("standard MPS (`mps`)", "mps", "none", "mps"),
+    ("CHL at HL's scale (`hl-scale`)", "chl", "hl-scale", "hl"),
+    ("CHL without eq. 25 at HL's scale", "chl-no-eq25", "hl-scale", "hl"),
 ]
 WINDOWS = ((0.05, 1.4), (1.0, None))   # None: the run's end
 
@@ -44,37 +42,20 @@ WINDOWS = ((0.05, 1.4), (1.0, None))   # None: the run's end
 def sloshing_noise():
     _, scales = noise_scale.lattice_scales()
     lines = [
-        "| PPE Laplacian (and what else is changed) | scale c on the lattice | scatter at A, 0.05-1.4 s (Pa) "
+        "| collisions from | PPE Laplacian | scale c on the lattice | scatter at A, 0.05-1.4 s (Pa) "
         "| at B, 0.05-1.4 s (Pa) | at A, 1-4 s (Pa) | at B, 1-4 s (Pa) "
         "| RMSE of the wall gauges, 0-4 s (mm) |",
-        "|---|---:|---:|---:|---:|---:|---:|",
+        "|---|---|---:|---:|---:|---:|---:|---:|",
     ]
-    for label, scheme, normalisation, key, edit in CONFIGURATIONS:
-        text = runs.set_d0(runs.set_laplacian(runs.case_text(sloshing.CASE), scheme), D0)
-        text = sloshing.with_probes_before_a(runs.set_normalisation(text, normalisation), PROBE_B)
-        if edit is not None:
-            text = edit(text)
-        tag = f"sloshing-noise-{scheme}-{normalisation}" + ("-collisions-0.9" if edit else "")
-        outcome = runs.run(text, tag)
-        if outcome["status"] != "done":
-            lines.append(f"| {label} | {scales[key]:.3f} | blew up at t = {outcome['time']} s: "
-                         f"{outcome['reason']} | | | | |")
-            continue
-        columns = sloshing._columns(outcome["run_dir"])
-        times = columns["time"]
-        scatters = [sloshing._scatter(times, columns[f"{probe}.pressure"], start,
-                                      times[-1] if end is None else end)
-                    for start, end in WINDOWS for probe in ("A", "B")]
-        gauges = [sloshing._fit(times, columns[f"{g}.surface-height"], columns[f"{g}.analytic"],
-                                times[-1])[0] for g in sloshing.GAUGES]
-        lines.append(f"| {label} | {scales[key]:.3f} | "
-                     + " | ".join(f"{s:.0f}" for s in scatters)
-                     + f" | {gauges[0]:.2f} / {gauges[1]:.2f} |")
+    for distance in DISTANCES:
+        for label, scheme, normalisation, key in CONFIGURATIONS:
+            lines.append(_row(distance, label, scheme, normalisation, scales[key]))
     lines += ["", f"`{sloshing.CASE}` at d0 = {1000 * D0:g} mm (4 s) with only the Laplacian "
               "and its scale substituted (`laplacian_normalisation = \"hl-scale\"`: the "
               "operator at HL's lattice scale, 3.04 times the exact Laplacian, not the "
-              "paper's), in the last three rows also the collision distance (0.9 d0 for the "
-              "shipped 0.8), and a probe B added at mid-depth in the middle (x = 0.3 m, "
+              "paper's), at the case's collision distance (`[scheme.collision] "
+              f"distance_over_d0 = {SHIPPED_DISTANCE:g}`) and at the other cases' 0.8, and a "
+              "probe B added at mid-depth in the middle (x = 0.3 m, "
               "y = 0.15 m, the nearest fluid particle); A is the floor's centre (its wall "
               "particle; rho g h = 2943 Pa at rest). Scatter: the rms of the samples (every "
               "5 ms) about their centred 50 ms moving mean, up to the first large run-up on "
@@ -84,4 +65,26 @@ def sloshing_noise():
               f"the run, left / right. {runs.RANKS} ranks. Regenerated by "
               "`ci/tables sloshing-noise`."]
     return "\n".join(lines) + "\n"
+
+
+def _row(distance, label, scheme, normalisation, scale):
+    """One row: the case at d0 = 10 mm with probe B, the Laplacian, its scale and the
+    collision distance substituted."""
+    text = runs.set_d0(runs.set_laplacian(runs.case_text(sloshing.CASE), scheme), D0)
+    text = sloshing.with_probes_before_a(runs.set_normalisation(text, normalisation), PROBE_B)
+    text = runs._one(text, *sloshing.collision_edit(distance), "`[scheme.collision]`")
+    shipped = " (as shipped)" if distance == SHIPPED_DISTANCE else ""
+    cells = f"| {distance:g} d0{shipped} | {label} | {scale:.3f} |"
+    outcome = runs.run(text, f"sloshing-noise-{scheme}-{normalisation}-collisions-{distance:g}")
+    if outcome["status"] != "done":
+        return f"{cells} blew up at t = {outcome['time']} s: {outcome['reason']} | | | | |"
+    columns = sloshing._columns(outcome["run_dir"])
+    times = columns["time"]
+    scatters = [sloshing._scatter(times, columns[f"{probe}.pressure"], start,
+                                  times[-1] if end is None else end)
+                for start, end in WINDOWS for probe in ("A", "B")]
+    gauges = [sloshing._fit(times, columns[f"{g}.surface-height"], columns[f"{g}.analytic"],
+                            times[-1])[0] for g in sloshing.GAUGES]
+    return (f"{cells} " + " | ".join(f"{s:.0f}" for s in scatters)
+            + f" | {gauges[0]:.2f} / {gauges[1]:.2f} |")
 
