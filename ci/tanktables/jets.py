@@ -127,8 +127,8 @@ DUMMIES_AT_WALL_LABEL = "dummies at the nearest wall particle's pressure"
 LATTICE_NORMALISATION = ("with the tanks' lattice normalisation",
                          [(r'^laplacian_normalisation = "none"',
                            'laplacian_normalisation = "lattice"')])
-# Each Laplacian at HL's lattice scale (not the paper's: CHL's operator times 1.22, HL's times 1
-# but for the last bit), to compare the two operators' shapes at one scale without the lattice
+# Each Laplacian at HL's lattice scale (not the paper's: CHL's operator times 1.22, HL's as it
+# is), to compare the two operators' shapes at one scale without the lattice
 # normalisation's overcorrection (src/fluid/model.rs, `LaplacianNormalisation::HlScale`).
 HL_SCALE = ("both Laplacians at HL's scale (`laplacian_normalisation = \"hl-scale\"`)",
             [(r'^laplacian_normalisation = "none"', 'laplacian_normalisation = "hl-scale"')])

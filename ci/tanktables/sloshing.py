@@ -2,8 +2,8 @@
 
 Runs cases/sloshing.toml (0.6 x 0.3 m of water, swayed by X = A sin(2 pi t / T), A = 10 mm,
 T = 1.3 s, 4 s) with the Laplacian and d0 substituted, and reads the wall gauges
-(`surface-height`: the case's kernel gauges, and in the as-shipped runs also top-particle
-gauges at the same places) of probes.csv against the linear solution from rest it carries beside
+(`surface-height`: the case's kernel gauges, and in the runs as shipped and at 0.8 d0 also
+top-particle gauges at the same places) of probes.csv against the linear solution from rest it carries beside
 them (src/scenarios/sloshing.rs): RMSE and correlation of the elevation over the first sway
 period and over the whole run, and the largest crest and deepest trough of each against the
 linear ones. The 5 mm rows (7200 fluid particles) need --full."""
@@ -42,8 +42,8 @@ VARIANTS = (("as shipped", None, ("hl", "chl")),
              ("hl", "chl")),
             ("C_i lattice where partial",
              lambda text: runs.set_correction_support(text, "lattice-where-partial"), ("chl",)))
-# the case's kernel gauges (sampling = "kernel-average"); the as-shipped runs also carry the
-# top-particle gauges at the same places, for comparison
+# the case's kernel gauges (sampling = "kernel-average"); the runs as shipped and at 0.8 d0
+# also carry the top-particle gauges at the same places, for comparison
 GAUGES = ("left", "right")
 TOP_GAUGES = ("left-top", "right-top")
 _TOP_PROBES = "".join(

@@ -14,16 +14,19 @@ the walls (0.05-1.4 s), where the noise sets in. c is each operator's lattice sc
 noise-scale table's), read from ci/tanktables/noise_scale.py.
 """
 
+import tomllib
+
 from . import noise_scale, runs, sloshing
 
 D0 = 0.01
 PROBE_B = '[[probes]]\nname = "B"\nposition = [0.3, 0.15]\nquantity = "pressure"\n\n'
-# The collision distances: the case's 0.9 d0, where CHL's pair coefficient (C_i at its lattice
-# value) is within 2 % of HL's (the jets-collisions table's second column), and the other
-# cases' 0.8 d0, closer in than which HL's falls to 0 and CHL's does not (README "Do the
-# collisions hide CHL's advantage?")
-DISTANCES = (0.9, 0.8)
-SHIPPED_DISTANCE = 0.9
+# The collision distances: the case's (0.9 d0), where CHL's pair coefficient (C_i at its
+# lattice value) is within 2 % of HL's (the jets-collisions table's second column), and the
+# other cases' 0.8 d0, which lets pairs close in below 0.9 d0, where HL's falls towards 0 and
+# CHL's does not (README "Do the collisions hide CHL's advantage?")
+SHIPPED_DISTANCE = tomllib.loads(runs.case_text(sloshing.CASE))["scheme"]["collision"][
+    "distance_over_d0"]
+DISTANCES = (SHIPPED_DISTANCE, 0.8)
 
 # (label, Laplacian, laplacian_normalisation, scale key for c)
 CONFIGURATIONS = [
