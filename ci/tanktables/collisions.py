@@ -13,7 +13,7 @@ collision distance changed, and gives beside it the two coefficients' ratio at t
 from . import jets, runs
 
 RE_OVER_D0 = 2.4          # the cases' re (eq. 26)
-SHIPPED = 0.8             # [scheme.collision]'s default distance (d0)
+SHIPPED = runs.DEFAULT_COLLISION_DISTANCE   # the jet cases leave it at the default (d0)
 DISTANCES = (0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9)
 # at the paper's d0 = 2.5 mm (`--full`; 6-12 min per run on 2 ranks), the distance where 10 mm
 # came nearest to CHL below HL, over the same five seeds; as shipped there is jets-fine-seeds'

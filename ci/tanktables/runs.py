@@ -109,19 +109,19 @@ def set_dummies_at_wall_pressure(text):
     return _one(text, *DUMMIES_AT_WALL_PRESSURE, '`gradient = "gc"`')
 
 
+DEFAULT_COLLISION_DISTANCE = 0.8   # `[scheme.collision] distance_over_d0`'s default (d0)
+
+
 def collision_distance_edit(distance_over_d0):
     """The line edit (pattern, replacement) that sets `[scheme.collision] distance_over_d0`:
     the table's header and the `distance_over_d0` line right under it where the case has one
-    (cases/sloshing.toml's 0.9; the others leave it at its default, 0.8)."""
+    (cases/sloshing.toml's 0.9; the others leave it at its default). The default is set by
+    leaving the key out, so that such a run is the same, and the same cache entry, as that of
+    a case that never set it."""
+    setting = ("" if distance_over_d0 == DEFAULT_COLLISION_DISTANCE
+               else f"\ndistance_over_d0 = {distance_over_d0:g}")
     return (r"^\[scheme\.collision\].*(?:\ndistance_over_d0\s*=.*)?$",
-            f"[scheme.collision]\ndistance_over_d0 = {distance_over_d0:g}")
-
-
-def default_collision_distance_edit():
-    """The line edit that leaves `[scheme.collision] distance_over_d0` at its default, 0.8
-    (removes the line right under the header where the case has one): the run the same,
-    and so the same cache entry, as a case that never set it."""
-    return collision_distance_edit(0.8)[0], "[scheme.collision]"
+            f"[scheme.collision]{setting}")
 
 
 def drop_collision(text):

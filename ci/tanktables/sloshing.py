@@ -18,16 +18,8 @@ PERIOD = 1.3
 RESOLUTIONS = ((0.01, False), (0.005, True))
 
 
-def collision_edit(distance_over_d0):
-    """The line edit that sets the case's collision distance; at the default, 0.8 d0 (the
-    other cases'), by leaving it unset, as the case's runs before it shipped 0.9 d0."""
-    if distance_over_d0 == 0.8:
-        return runs.default_collision_distance_edit()
-    return runs.collision_distance_edit(distance_over_d0)
-
-
 def _at_0_8_with_top_gauges(text):
-    edited = runs._one(text, *collision_edit(0.8), "`[scheme.collision]`")
+    edited = runs._one(text, *runs.collision_distance_edit(0.8), "`[scheme.collision]`")
     return _with_top_gauges(edited)
 
 

@@ -3,8 +3,8 @@
 
 Runs cases/sloshing.toml at d0 = 10 mm (4 s) with only the Laplacian, and its scale
 (`laplacian_normalisation`), substituted, each at the case's collision distance (0.9 d0) and
-at the other cases' 0.8 d0 (closer in than 0.9 d0 HL's pair coefficient falls to 0 and CHL's
-does not), and a pressure probe B added at mid-depth in the
+at the other cases' 0.8 d0 (closer in than 0.9 d0 HL's pair coefficient falls towards 0 as a
+pair closes in, and CHL's does not), and a pressure probe B added at mid-depth in the
 middle of the tank (x = 0.3 m, y = 0.15 m, the nearest fluid particle) beside the case's probe
 A (the floor's centre, its wall particle). The noise is the scatter of the samples (every
 5 ms) about their centred 50 ms moving mean (as the sloshing table's): blind to the sloshing's
@@ -75,7 +75,7 @@ def _row(distance, label, scheme, normalisation, scale):
     collision distance substituted."""
     text = runs.set_d0(runs.set_laplacian(runs.case_text(sloshing.CASE), scheme), D0)
     text = sloshing.with_probes_before_a(runs.set_normalisation(text, normalisation), PROBE_B)
-    text = runs._one(text, *sloshing.collision_edit(distance), "`[scheme.collision]`")
+    text = runs._one(text, *runs.collision_distance_edit(distance), "`[scheme.collision]`")
     shipped = " (as shipped)" if distance == SHIPPED_DISTANCE else ""
     cells = f"| {distance:g} d0{shipped} | {label} | {scale:.3f} |"
     outcome = runs.run(text, f"sloshing-noise-{scheme}-{normalisation}-collisions-{distance:g}")
