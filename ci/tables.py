@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
-"""Regenerates the results tables of README.md from real runs of the release binary.
+"""Regenerates the results tables of README.md and docs/*.md from real runs of the release
+binary.
 
-Each table lives between two marker comments in README.md:
+Each table lives between two marker comments, in README.md or in one of docs/*.md:
 
     <!-- table:NAME -->
     ...generated, do not edit...
@@ -9,19 +10,21 @@ Each table lives between two marker comments in README.md:
 
 and is produced by the function registered under NAME in TABLES below. To add a table, write a
 function that runs what it needs and returns Markdown, register it, and put its markers in the
-README. Called by ci/tables (which builds the binary and sets the MPI environment first).
+README or a docs/ page (once: the same table in two places is refused). Called by ci/tables
+(which builds the binary and sets the MPI environment first).
 
 The tank tables (table1, scheme-study, stabilisers) live in the package ci/tanktables/; their
 runs are cached under target/tables/ (see ci/tanktables/runs.py), so --check only reruns what
 changed (the binary or a case file).
 
-Usage: ci/tables.py [--check] [--full] [NAME ...]  (default: every table with markers in README.md)
-  --check   regenerate, but only report whether README.md is up to date (exit 1 if not)
+Usage: ci/tables.py [--check] [--full] [NAME ...]  (default: every table with markers)
+  --check   regenerate, but only report whether README.md and docs/ are up to date (exit 1
+            if not)
   --full    also the slow runs: table1's d0 = 2.5 mm rows, the jets-fine, jets-fine-noise,
             jets-fine-seeds, jets-fine-scale, jets-fig14-seeds, jets-impact and
             jets-impact-seeds tables, jets-surface's and sloshing's finer rows (off by
             default). Without --full these rows are
-            not run: each keeps the README's row at its place (if their leading cells
+            not run: each keeps its document's row at its place (if their leading cells
             agree; a table made only with --full is kept whole), so neither a rewrite nor
             --check touches them, and both say how many rows and tables they left as they
             were
@@ -196,6 +199,30 @@ def masked_not_run(generated, current, name):
     return "\n".join(lines), kept, False
 
 
+def documents():
+    """{path: text} of README.md and docs/*.md, the files that may hold table markers."""
+    paths = [README] + sorted((ROOT / "docs").glob("*.md"))
+    return {path: path.read_text() for path in paths if path.exists()}
+
+
+def marker_homes(texts):
+    """{table name: the document holding its markers}; a table's markers in two places (or
+    twice in one) stop the script: the README and docs/ must not disagree."""
+    homes = {}
+    for path, text in texts.items():
+        for name in MARKERS.findall(text):
+            if name in homes:
+                sys.exit(f"ci/tables: the markers of table {name} are in "
+                         f"{homes[name].relative_to(ROOT)} and {path.relative_to(ROOT)}")
+            homes[name] = path
+    return homes
+
+
+def joined(texts):
+    """Every document's text, one after the other (what the overview reads its tables from)."""
+    return "\n".join(texts.values())
+
+
 def main(argv):
     if "-h" in argv or "--help" in argv:
         print(__doc__.split("Usage:", 1)[1].join(["Usage:", ""]))
@@ -211,20 +238,22 @@ def main(argv):
     names = [a for a in argv if not a.startswith("-")]
     if not README.exists():
         sys.exit(f"ci/tables: {README} does not exist")
-    text = README.read_text()
-    present = MARKERS.findall(text)
+    texts = documents()
+    homes = marker_homes(texts)
+    present = list(homes)
     unknown = [n for n in names + present if n not in TABLES]
     if unknown:
         sys.exit(f"ci/tables: no table named {', '.join(sorted(set(unknown)))}; "
                  f"known: {', '.join(TABLES)}")
     missing = [n for n in names if n not in present]
     if missing:
-        sys.exit(f"ci/tables: README.md has no markers for {', '.join(missing)}")
+        sys.exit(f"ci/tables: neither README.md nor docs/*.md has markers for "
+                 f"{', '.join(missing)}")
     if os.environ.get("CHLMPS_TABLES_CHECK_ARGUMENTS"):
         return 0  # ci/tables: the arguments are good; it builds before the real call
     selected = names or present
-    # the overview reads other tables: made after them, from the README as they leave it,
-    # and remade whenever one of them is
+    # the overview reads other tables: made after them, from the documents as they leave
+    # them, and remade whenever one of them is
     reads = "overview" in present and any(n in overview_table.SOURCES for n in selected)
     selected = [n for n in selected if n != "overview"] + (
         ["overview"] if "overview" in selected or reads else [])
@@ -236,38 +265,43 @@ def main(argv):
             return match.group(0)
         return f"<!-- table:{name} -->\n{generated[name]}<!-- /table:{name} -->"
 
+    def updated(texts):
+        return {path: MARKERS.sub(replace, text) for path, text in texts.items()}
+
     kept_rows, kept_tables = 0, []
     for name in selected:
+        home = homes[name]
         print(f"ci/tables: {name}", file=sys.stderr)
         if name == "overview":
-            # from the tables as they now stand: in the README already, or in memory for
+            # from the tables as they now stand: in the documents already, or in memory for
             # --check
-            generated[name] = TABLES[name](MARKERS.sub(replace, text) if check
-                                           else README.read_text())
+            generated[name] = TABLES[name](joined(updated(texts) if check else documents()))
         else:
             generated[name] = TABLES[name]()
         if not tank_tables.FULL:
-            # rows (or tables) made only with --full keep the README's
-            current = table_body(README.read_text() if not check else text, name)
+            # rows (or tables) made only with --full keep the document's
+            current = table_body(home.read_text() if not check else texts[home], name)
             generated[name], rows, whole = masked_not_run(generated[name], current, name)
             kept_rows += 0 if whole else rows
             kept_tables += [name] if whole else []
         if not check:
-            # each table lands as soon as it is made, into the README as it is now (read
+            # each table lands as soon as it is made, into its document as it is now (read
             # afresh: a long --full run neither loses the tables made before an interruption
             # nor overwrites edits made to the prose meanwhile)
-            README.write_text(MARKERS.sub(replace, README.read_text()))
-            print(f"ci/tables: updated {name} in README.md", file=sys.stderr)
+            home.write_text(MARKERS.sub(replace, home.read_text()))
+            print(f"ci/tables: updated {name} in {home.relative_to(ROOT)}", file=sys.stderr)
     kept = ""
     if kept_rows or kept_tables:
         kept = (f" ({'not checked' if check else 'kept as they were'} without --full: "
                 f"{kept_rows} row(s)"
                 + (f" and the tables {', '.join(kept_tables)}" if kept_tables else "") + ")")
     if check:
-        if MARKERS.sub(replace, text) != text:
-            print(f"ci/tables: README.md is out of date; run ci/tables{kept}", file=sys.stderr)
+        stale = [path for path, text in updated(texts).items() if text != texts[path]]
+        if stale:
+            print(f"ci/tables: {', '.join(str(p.relative_to(ROOT)) for p in stale)} out of "
+                  f"date; run ci/tables{kept}", file=sys.stderr)
             return 1
-        print(f"ci/tables: README.md is up to date{kept}", file=sys.stderr)
+        print(f"ci/tables: README.md and docs/ are up to date{kept}", file=sys.stderr)
         return 0
     if kept:
         print(f"ci/tables: done{kept}", file=sys.stderr)

@@ -1,5 +1,5 @@
 """The decomposition over ranks: recursive coordinate bisection against slabs along x
-(README "Results", "The decomposition over ranks"; `chlmps run --decomposition`).
+(docs/decomposition.md; `chlmps run --decomposition`).
 
 Each configuration is a shipped case at a size where the halo matters (the dam break at
 d0 = a/224, 107 090 particles, bench's 10^5 size; the elliptical drop at R/d0 = 100, a square

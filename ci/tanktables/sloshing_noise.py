@@ -23,7 +23,7 @@ PROBE_B = '[[probes]]\nname = "B"\nposition = [0.3, 0.15]\nquantity = "pressure"
 # The collision distances: the case's (0.9 d0), where CHL's pair coefficient (C_i at its
 # lattice value) is within 2 % of HL's (the jets-collisions table's second column), and the
 # other cases' 0.8 d0, which lets pairs close in below 0.9 d0, where HL's falls towards 0 and
-# CHL's does not (README "Do the collisions hide CHL's advantage?")
+# CHL's does not (docs/jets.md, "Do the collisions hide CHL's advantage?")
 SHIPPED_DISTANCE = tomllib.loads(runs.case_text(sloshing.CASE))["scheme"]["collision"][
     "distance_over_d0"]
 DISTANCES = (SHIPPED_DISTANCE, 0.8)
