@@ -23,7 +23,7 @@
 //! - 1 vs 2 ranks: the semi-axes agree to 1e-6 R and the pressure errors to 1e-3.
 //!
 //! By A0 t = 0.2 the lattice is stretched enough for the HS source's PND rate to read part of
-//! the strain as a compression (README, "Elliptical drop"): averaged over A0 t = 0.18-0.2 the
+//! the strain as a compression (docs/elliptical-drop.md): averaged over A0 t = 0.18-0.2 the
 //! centre pressure is above the exact one by more than 8 % (this build: HL +14.5 %, CHL
 //! +15.2 %), and within 4 % of it, and within a quarter of that excess, when HS reads div u*
 //! from the corrected velocity gradient (HL and CHL -1.3 %). These three are regression bounds

@@ -5,7 +5,7 @@
 //! rest (src/scenarios/sloshing.rs, which probes.csv carries beside them): within 0.25 d0 in
 //! RMSE, and correlated with it by more than 0.97, while the waves reach 1.9 d0. (Measured
 //! with the case's collisions at 0.9 d0, 2026-12-21: RMSE 1.41 and 1.09 mm, correlation 0.992
-//! and 0.995, left and right; top-particle gauges at the same places, in the README's sloshing
+//! and 0.995, left and right; top-particle gauges at the same places, in docs/sloshing.md's sloshing
 //! table's run, 5.6 and 3.0 mm, 0.84 and 0.96; at 0.8 d0, when written, 0.83 and 1.47 mm. A
 //! body force of the wrong sign would give a negative correlation, one twice too large an
 //! RMSE of about 1 d0.)

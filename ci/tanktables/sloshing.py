@@ -27,7 +27,7 @@ def _at_0_8_with_top_gauges(text):
 # operator scale (the jets'), with the collisions at 0.9 d0; with them at the other cases'
 # 0.8 d0 (as the case shipped before); with the tanks' lattice normalisation; and, CHL only
 # (HL has no C_i), with C_i at its lattice value where the support is partial, which lowered
-# CHL's pressure noise in one-off runs (README "Sloshing")
+# CHL's pressure noise in one-off runs (docs/sloshing.md)
 VARIANTS = (("as shipped", None, ("hl", "chl")),
             ("collisions at 0.8 d0", _at_0_8_with_top_gauges, ("hl", "chl")),
             ("lattice normalisation", lambda text: runs.set_normalisation(text, "lattice"),

@@ -1,5 +1,5 @@
 """The swaying tank's pressure noise against the PPE Laplacian and its scale:
-`ci/tables sloshing-noise` (README "Sloshing", "Where CHL's pressure noise comes from").
+`ci/tables sloshing-noise` (docs/sloshing.md, "Where CHL's pressure noise comes from").
 
 Runs cases/sloshing.toml at d0 = 10 mm (4 s) with only the Laplacian, and its scale
 (`laplacian_normalisation`), substituted, each at the case's collision distance (0.9 d0) and

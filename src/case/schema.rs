@@ -101,7 +101,7 @@ pub enum LaplacianNormalisation {
     /// Scaled to HL's scale on that lattice (HL's `sum_j a_ij |r_ij|^2` there, 3.04 times
     /// the exact one at re = 2.4 d0): HL unchanged, CHL by 3.04 / 2.49 = 1.22. Not the
     /// paper's: a study of the operators at one scale without the normalisation's
-    /// overcorrection (README "Sloshing").
+    /// overcorrection (docs/sloshing.md).
     HlScale,
 }
 

@@ -235,7 +235,7 @@ mod tests {
             .unwrap()
             .particles
             .len() as f64;
-        // the bench's developed jet (t = 0.45 s, README "Scaling") holds 21 440
+        // the bench's developed jet (t = 0.45 s, README "Scaling of the §4.3 jet") holds 21 440
         let estimate = estimated_particles(&jet).unwrap();
         assert!(estimate > 21_440.0 && estimate > at_start, "{estimate}");
         assert!(estimated_particles(&shipped("poisson.toml")).is_none());

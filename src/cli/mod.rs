@@ -110,7 +110,7 @@ struct RunArgs {
     /// its failure and aborts the MPI job (exit 4) instead of waiting for ever.
     #[arg(long, value_name = "SECONDS", default_value = "60", value_parser = positive_seconds)]
     peer_timeout: std::time::Duration,
-    /// How the particles are split over the ranks (README "Running a case"): on many ranks
+    /// How the particles are split over the ranks (docs/running.md): on many ranks
     /// bisection's boxes have a rim of halo where slabs have two full columns; on 2 ranks
     /// both make the same cut for every case file in cases/ at t = 0. A restart on the
     /// checkpoint's rank count keeps the checkpoint's cuts until the next rebalance.

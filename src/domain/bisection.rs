@@ -30,7 +30,7 @@
 //!   instead, so that particles do not migrate across a cut at every step (each migration
 //!   makes both ranks search their neighbour candidates again). A developed jet on 2 ranks
 //!   is then cut along the jet (x), not across its column (y), whose steps were measured
-//!   6-13 % slower for its smaller halo (README "The decomposition over ranks"). With every
+//!   6-13 % slower for its smaller halo (docs/decomposition.md). With every
 //!   velocity zero nothing changes; at t = 0 only the jets' inflow and the elliptical drop
 //!   move, and their cuts come out as before (the cuts by extent already follow the jet's
 //!   column, and the drop's flow is symmetric about them). The comparison is relative: a

@@ -131,7 +131,7 @@ mod tests {
                 );
             } else {
                 // -(1/n0) Dn/Dt of a uniform expansion on the lattice: the right sign, not
-                // the exact scale (1.53 times it at re = 2.4 d0: README, noise-scale)
+                // the exact scale (1.53 times it at re = 2.4 d0: docs/jets.md, noise-scale)
                 assert!(divergence_read > 0.5 * DIM as f64, "{divergence_read}");
             }
         }

@@ -124,7 +124,7 @@ impl Laplacian {
     /// The same scheme at HL's scale on the lattice: [`Laplacian::lattice_normalised`] times
     /// HL's [`Laplacian::lattice_scale`]. HL itself is returned as it is: its factor, so
     /// computed, is `(2D / m) (m / 2D)`, which rounds to `1 - 1.1e-16`, and that last bit alone
-    /// moved a §4.4 jet's noise at D by 1-2 % (README, the noise-scale table).
+    /// moved a §4.4 jet's noise at D by 1-2 % (docs/jets.md, the noise-scale table).
     pub fn at_hl_scale(self, d0: f64, corrective: &Matrix) -> Self {
         if self.scheme == LaplacianScheme::Hl {
             return self;
