@@ -21,9 +21,9 @@ Usage: ci/tables.py [--check] [--full] [NAME ...]  (default: every table with ma
   --check   regenerate, but only report whether README.md and docs/ are up to date (exit 1
             if not)
   --full    also the slow runs: table1's d0 = 2.5 mm rows, the jets-fine, jets-fine-noise,
-            jets-fine-seeds, jets-fine-scale, jets-fig14-seeds, jets-impact and
-            jets-impact-seeds tables, jets-surface's and sloshing's finer rows (off by
-            default). Without --full these rows are
+            jets-fine-seeds, jets-fine-scale, jets-fine-collisions, jets-fig14-seeds,
+            jets-impact and jets-impact-seeds tables, jets-surface's and sloshing's finer
+            rows (off by default). Without --full these rows are
             not run: each keeps its document's row at its place (if their leading cells
             agree; a table made only with --full is kept whole), so neither a rewrite nor
             --check touches them, and both say how many rows and tables they left as they
@@ -147,6 +147,7 @@ TABLES = {
     "jets-fig14-seeds": jet_tables.jets_fig14_seeds,
     "noise-scale": noise_scale_tables.noise_scale,
     "jets-collisions": collision_tables.jets_collisions,
+    "jets-fine-collisions": collision_tables.jets_fine_collisions,
     "jets-impact": impact_tables.jets_impact,
     "jets-impact-seeds": impact_tables.jets_impact_seeds,
     "jets-surface": surface_tables.jets_surface,

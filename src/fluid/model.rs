@@ -139,8 +139,9 @@ impl FluidModel {
     /// The time step of eq. 28: `dt = min(kappa d0 / u_max, dt_max)`, kappa = `courant` (the
     /// paper's 0.2). Choices the paper leaves open: `u_max` is the largest `|u^k|` at the
     /// step's start over every owned particle of all ranks (fluid and inflow; walls and
-    /// dummies are at rest), taken by the caller (src/scenarios/flow.rs, which also shortens
-    /// the last step to end at `time.end`); `u_max = 0` gives `dt_max`.
+    /// dummies are at rest), taken by the caller (src/scenarios/flow.rs; the last steps are
+    /// cut to end at `time.end` without a sliver: src/scenarios/flow_clock.rs); `u_max = 0`
+    /// gives `dt_max`.
     pub fn time_step(&self, max_speed: f64) -> f64 {
         if max_speed > 0.0 {
             (self.courant * self.d0 / max_speed).min(self.dt_max)

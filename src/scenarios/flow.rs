@@ -24,6 +24,7 @@
 
 use super::dambreak_front::DamBreakFront;
 use super::elliptical_drop::DropRecorder;
+use super::flow_clock::{reaches_the_end, step_towards_the_end};
 use super::flow_meter::{peak_memory, RunLimits, StepMeter};
 use super::flow_probes::{probe_statistics, write_probe_csv, ProbeSeries};
 pub use super::flow_result::{FlowFailure, FlowResult};
@@ -106,12 +107,6 @@ fn save_checkpoint(
         )?;
     }
     Ok(path.display().to_string())
-}
-
-/// Whether simulated time `t` has reached the case's `end` (to 1e-12 of it: the last step is
-/// cut to land on `end`, and its sum of steps may fall short of it by rounding).
-fn reaches_the_end(t: f64, end: f64) -> bool {
-    t >= end * (1.0 - 1e-12)
 }
 
 /// Set (to anything, in rank 0's environment: [`first_rank::var`], as the other variables
@@ -264,7 +259,7 @@ pub fn run(
         let max_speed = largest_speed(&domain, &particles);
         state.max_speed = state.max_speed.max(max_speed);
         let courant_dt = projection.model.time_step(max_speed);
-        let dt = courant_dt.min(time.end - t);
+        let dt = step_towards_the_end(t, courant_dt, time.end);
         let runaway = speed_failure(max_speed, courant_dt, projection.model.dt_max, speed_limit);
         let report = if let Some(runaway) = runaway {
             Err(runaway)

@@ -4,6 +4,7 @@ pub mod diffusion;
 pub mod diffusion_exact;
 pub mod elliptical_drop;
 pub mod flow;
+mod flow_clock;
 pub mod flow_meter;
 pub mod flow_probes;
 pub mod flow_result;
