@@ -109,11 +109,11 @@ def jets_collisions():
 # operators at one scale? HL runs with the collisions at 0.9 d0 in both (HL under `hl-scale` is
 # HL as it is).
 CLOSE_DISTANCE = 0.9
-_CLOSE = runs.collision_distance_edit(CLOSE_DISTANCE)
+_CLOSE_TAG, _CLOSE_EDITS = _edits(CLOSE_DISTANCE)   # jets-collisions' tag and edit
 CLOSE_VARIANTS = [
-    (f"collisions at {CLOSE_DISTANCE:g} d0", f"collision-{CLOSE_DISTANCE:g}", [_CLOSE], ""),
+    (f"collisions at {CLOSE_DISTANCE:g} d0", _CLOSE_TAG, _CLOSE_EDITS, ""),
     (f"collisions at {CLOSE_DISTANCE:g} d0, CHL at HL's scale (`hl-scale`)",
-     f"hl-scale-collision-{CLOSE_DISTANCE:g}", list(jets.HL_SCALE[1]) + [_CLOSE], ""),
+     f"hl-scale-{_CLOSE_TAG}", list(jets.HL_SCALE[1]) + _CLOSE_EDITS, ""),
 ]
 
 
